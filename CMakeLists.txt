@@ -8,6 +8,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# sqrt without errno: lets the compiler keep it inline and vectorise the particle loops
+add_compile_options(-fno-math-errno)
 option(WEFT_NATIVE "Tune for the build machine (-march=native)" OFF)
 option(WEFT_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(WEFT_BUILD_TESTS "Build the test suite" ON)

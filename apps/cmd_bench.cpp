@@ -18,20 +18,24 @@ namespace {
 // The fixed benchmark workload (docs/performance.md): one layer of Style 706, 2.5 cm x 2.5 cm,
 // clamped on two edges, the FSP in contact from the first step at 300 m/s, 300 steps timed
 // after 20 warm-up steps, full physics (bars, rotation, contact, EOS, damage, viscosity).
-int cmd_bench(int threads, int steps, bool as_json) {
+int cmd_bench(int threads, int steps, double skin_cm, bool as_json) {
   Scenario s;
   s.name = "bench";
   s.target.width_cm = 2.5;
   s.target.span_cm = 2.5;
   s.projectile.standoff_cm = 0.0;
+  if (skin_cm > 0) s.run.skin_cm = skin_cm;
   s.resolve_derived();
   if (threads > 0) omp_set_num_threads(threads);
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   Simulation sim(s);
   for (int k = 0; k < 20; ++k) sim.step();
+  sim.reset_phase_times();
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) sim.step();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::size_t overlapping = 0;
+  for (std::size_t k = 0; k < sim.scratch.ov.size(); ++k) overlapping += sim.scratch.ov[k] > 0 ? 1 : 0;
   const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
   json j = {{"workload", "style706 1 layer 2.5x2.5 cm, fsp_22 flat cylinder at 300 m/s in contact, full physics"},
             {"ns_per_particle_step", ns},
@@ -40,22 +44,32 @@ int cmd_bench(int threads, int steps, bool as_json) {
             {"threads", nt},
             {"wall_seconds", wall},
             {"neighbor_list_builds", sim.neighbors.builds()},
+            {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / sim.particles.size()},
+            {"overlapping_pairs_per_particle", static_cast<double>(overlapping) / sim.particles.size()},
+            {"longest_row", sim.neighbors.longest_row()},
             {"bytes_per_particle", static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes()) / sim.particles.size()}};
+  json phases = json::object();
+  for (int ph = 0; ph < PhaseTimes::count; ++ph)
+    phases[PhaseTimes::names[ph]] = sim.phase_times().seconds[ph] * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
+  j["phase_ns_per_particle_step"] = phases;
   if (as_json) std::cout << j.dump(2) << "\n";
   else fmt::print("bench: {} particles x {} steps on {} threads: {:.1f} ns per particle-step ({:.2f} s)\n",
                   sim.particles.size(), steps, nt, ns, wall);
+  if (!as_json)
+    for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
   return 0;
 }
 }  // namespace
 
 Registered register_bench(CLI::App& app) {
   auto* c = app.add_subcommand("bench", "time the fixed benchmark workload");
-  struct Opts { int threads = 0, steps = 300; bool json = false; };
+  struct Opts { int threads = 0, steps = 300; double skin = 0; bool json = false; };
   auto o = std::make_shared<Opts>();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)");
   c->add_option("--steps", o->steps, "timed steps")->check(CLI::Range(1, 1000000));
+  c->add_option("--skin-cm", o->skin, "Verlet skin (default: the scenario default)")->check(CLI::Range(0.0, 0.1));
   c->add_flag("--json", o->json, "JSON output");
-  return {c, [=] { return cmd_bench(o->threads, o->steps, o->json); }};
+  return {c, [=] { return cmd_bench(o->threads, o->steps, o->skin, o->json); }};
 }
 
 }  // namespace weft::cli

@@ -125,7 +125,7 @@ TEST(ContactFriction, BlockStopsWhereTheClosedFormSays) {
   Slider s;
   s.build(false);
   ASSERT_GT(s.sim.scratch.ov[s.sim.neighbors.slot(1, 0)], 0);
-  const double A = s.sim.scratch.area[s.sim.neighbors.slot(1, 0)];
+  const double A = s.sim.scratch.pair[s.sim.neighbors.slot(1, 0)].area;
   const double F = s.tau0 * A;                                   // eq 5.30, constant
   const double expected = s.m * s.v0 * s.v0 / (2.0 * F);         // v0^2 m / (2 F)
   const double T = s.m * s.v0 / F;                               // stopping time

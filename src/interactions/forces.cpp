@@ -22,7 +22,8 @@ void ForceScratch::resize_bars(std::size_t n) {
 }
 
 void ForceScratch::resize_slots(std::size_t n) {
-  for (auto* v : {&ov, &gx, &gy, &gz, &ttx, &tty, &ttz, &area, &reff, &rdi, &rdj, &fric}) v->assign(n, 0.0);
+  ov.assign(n, 0.0);
+  pair.assign(n, PairSlot{});
 }
 
 void update_shape_matrices(const ParticleState& p, ForceScratch& s) {
@@ -70,7 +71,7 @@ inline ContactPoint contact_point(const ParticleState& p, const ForceScratch& s,
   const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - Vec3{p.x[i], p.y[i], p.z[i]};
   c.dist = std::sqrt(dot(d, d));
   c.n = d / c.dist;
-  const double ri = s.rdi[slot], rj = s.rdj[slot], d2 = c.dist * c.dist;
+  const double ri = s.pair[slot].rdi, rj = s.pair[slot].rdj, d2 = c.dist * c.dist;
   const double lev_i = (d2 + ri * ri - rj * rj) / (2.0 * c.dist);
   const double lev_j = (d2 + rj * rj - ri * ri) / (2.0 * c.dist);
   c.rci = c.n * lev_i;
@@ -108,12 +109,14 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       if (ri.r + rj.r <= dist) continue;
       const PairOverlap po = pair_overlap(d, dist, ri, rj);
       s.ov[slot] = po.volume;
-      s.gx[slot] = po.grad_xj.x; s.gy[slot] = po.grad_xj.y; s.gz[slot] = po.grad_xj.z;
-      s.ttx[slot] = po.grad_theta_i.x; s.tty[slot] = po.grad_theta_i.y; s.ttz[slot] = po.grad_theta_i.z;
-      s.area[slot] = po.area;
-      s.reff[slot] = po.r_eff;
-      s.rdi[slot] = ri.r;
-      s.rdj[slot] = rj.r;
+      ForceScratch::PairSlot& ps = s.pair[slot];
+      ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
+      ps.ttx = po.grad_theta_i.x; ps.tty = po.grad_theta_i.y; ps.ttz = po.grad_theta_i.z;
+      ps.area = po.area;
+      ps.reff = po.r_eff;
+      ps.rdi = ri.r;
+      ps.rdj = rj.r;
+      ps.fric = 0;
       touching += po.area > 0 ? 1 : 0;
       osum += po.volume;
     }
@@ -163,17 +166,18 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       const std::size_t slot = nl.slot(i, k);
       const double ov = s.ov[slot];
       if (ov <= 0) continue;
-      s.fric[slot] = 0;
+      ForceScratch::PairSlot& ps = s.pair[slot];
+      ps.fric = 0;
       const std::int32_t j = row[k];
       const double peff = w * (p.pressure[i] + p.pressure[j]);
-      const Vec3 g{s.gx[slot], s.gy[slot], s.gz[slot]};
+      const Vec3 g{ps.gx, ps.gy, ps.gz};
       f += g * peff;
-      t -= Vec3{s.ttx[slot], s.tty[slot], s.ttz[slot]} * peff;
+      t -= Vec3{ps.ttx, ps.tty, ps.ttz} * peff;
       // Contact stiffness dF/d(dist): the pressure rise of both particles on the contact area,
       // plus the growth of the contact area under the current pressure.
       const double kj = s.eos_stiffness[j];
-      const double A = s.area[slot];
-      const double kc = w * w * (ki + kj) * A * A + peff * 2.0 * units::pi * s.reff[slot];
+      const double A = ps.area;
+      const double kc = w * w * (ki + kj) * A * A + peff * 2.0 * units::pi * ps.reff;
       stiff += kc;
       const Vec3 vj{p.vx[j], p.vy[j], p.vz[j]};
       // Pairwise artificial viscosity in compression: c = 2 zeta sqrt(k m_red), only while the
@@ -222,7 +226,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       if (r.power > 0) {
         f += r.force;
         t += cross(cp.rci, r.force);
-        s.fric[slot] = r.power / vt_norm;  // |f|, for the heat (compute_friction_heat)
+        ps.fric = r.power / vt_norm;  // |f|, for the heat (compute_friction_heat)
       }
     }
     p.fx[i] += f.x; p.fy[i] += f.y; p.fz[i] += f.z;
@@ -246,7 +250,7 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
     double heat = 0;
     for (int k = 0; k < cnt; ++k) {
       const std::size_t slot = nl.slot(i, k);
-      if (s.ov[slot] <= 0 || !(s.fric[slot] > 0)) continue;
+      if (s.ov[slot] <= 0 || !(s.pair[slot].fric > 0)) continue;
       const std::int32_t j = row[k];
       const ContactPoint cp = contact_point(p, s, i, j, slot);
       // the force's direction: against the slip it was evaluated at
@@ -255,7 +259,7 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
       if (!(vt_norm > 0)) continue;
       // the slip it works against: the mean over the coming step
       const Vec3 gbar = contact_slip(cp, vbi, wbi, Vec3{s.vbx[j], s.vby[j], s.vbz[j]}, Vec3{s.wbx[j], s.wby[j], s.wbz[j]});
-      const double D = s.fric[slot] * dot(vt, gbar) / vt_norm * dt;  // -f . gbar dt
+      const double D = s.pair[slot].fric * dot(vt, gbar) / vt_norm * dt;  // -f . gbar dt
       heat += (p.fixed[j] ? 1.0 : 0.5) * D;
     }
     s.heat_friction[i] = heat;

@@ -32,10 +32,17 @@ struct ForceScratch {
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
   std::vector<double> vbx, vby, vbz, wbx, wby, wbz;   // mean velocities over the coming step (friction heat)
-  // Per neighbour-list slot:
-  std::vector<double> ov, gx, gy, gz, ttx, tty, ttz, area, reff;
-  std::vector<double> rdi, rdj;                       // directional radii of the row's particle and of j
-  std::vector<double> fric;                           // magnitude of the pair's friction force (0: none)
+  // Per neighbour-list slot: the overlap volume (0: the pair does not touch), and for touching
+  // pairs the rest of what pass 1 found, together in one record (read together by pass 2).
+  struct PairSlot {
+    double gx, gy, gz;     // dO/dc_j
+    double ttx, tty, ttz;  // dO/dtheta_i
+    double area, reff;     // contact (lens) area and its radius
+    double rdi, rdj;       // directional radii of the row's particle and of j
+    double fric;           // magnitude of the pair's friction force (0: none)
+  };
+  std::vector<double> ov;
+  std::vector<PairSlot> pair;
   void resize_particles(std::size_t n);
   void resize_slots(std::size_t s);
   void resize_bars(std::size_t n);

@@ -5,18 +5,19 @@
 #include <limits>
 #include <stdexcept>
 
+#include <omp.h>
+
 namespace weft {
 
 std::size_t NeighborList::pairs() const {
-  std::size_t s = 0;
-  for (auto c : count_) s += static_cast<std::size_t>(c);
-  return s;
+  return list_.size();
 }
 
 std::size_t NeighborList::bytes() const {
-  return (count_.capacity() + list_.capacity() + cell_start_.capacity() + cell_items_.capacity() +
-          cell_of_.capacity()) * sizeof(std::int32_t) +
-         (xb_.capacity() * 3) * sizeof(double);
+  return (list_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
+          fill_.capacity()) * sizeof(std::int32_t) +
+         offset_.capacity() * sizeof(std::int64_t) +
+         (xb_.capacity() * 3 + sx_.capacity() * 4) * sizeof(double) + thread_rows_bytes();
 }
 
 bool NeighborList::needs_rebuild(const ParticleState& p) const {
@@ -36,89 +37,124 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   const std::size_t n = p.size();
   ++builds_;
   xb_ = p.x; yb_ = p.y; zb_ = p.z;
-  double lo[3] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
-                  std::numeric_limits<double>::max()};
-  double hi[3] = {-lo[0], -lo[1], -lo[2]};
-  double rmax = 0;
+  double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
+#pragma omp parallel for schedule(static) reduction(min : lx, ly) reduction(max : hx, hy, rmax)
   for (std::size_t i = 0; i < n; ++i) {
-    lo[0] = std::min(lo[0], p.x[i]); hi[0] = std::max(hi[0], p.x[i]);
-    lo[1] = std::min(lo[1], p.y[i]); hi[1] = std::max(hi[1], p.y[i]);
-    lo[2] = std::min(lo[2], p.z[i]); hi[2] = std::max(hi[2], p.z[i]);
+    lx = std::min(lx, p.x[i]); hx = std::max(hx, p.x[i]);
+    ly = std::min(ly, p.y[i]); hy = std::max(hy, p.y[i]);
     rmax = std::max(rmax, reach[i]);
   }
+  if (n == 0) { lx = ly = hx = hy = 0; }
+  // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
+  // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
+  // about as many cells as the sheet has particles per layer.
   const double cell = 2.0 * rmax + skin;
-  int nc[3];
-  for (int d = 0; d < 3; ++d) {
-    const double ext = hi[d] - lo[d];
-    nc[d] = std::max(1, std::min(static_cast<int>(ext / cell) + 1, 2048));
-  }
-  const double cell_size[3] = {std::max(cell, (hi[0] - lo[0]) / nc[0]), std::max(cell, (hi[1] - lo[1]) / nc[1]),
-                               std::max(cell, (hi[2] - lo[2]) / nc[2])};
-  const std::size_t ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  const int ncx = std::max(1, std::min(static_cast<int>((hx - lx) / cell) + 1, 1 << 14));
+  const int ncy = std::max(1, std::min(static_cast<int>((hy - ly) / cell) + 1, 1 << 14));
+  const double csx = std::max(cell, (hx - lx) / ncx), csy = std::max(cell, (hy - ly) / ncy);
+  const std::size_t ncell = static_cast<std::size_t>(ncx) * ncy;
   if (ncell > 200'000'000) throw std::runtime_error("neighbour search: domain too large for the cell list");
+  auto cx_of = [&](double v) { return std::clamp(static_cast<int>((v - lx) / csx), 0, ncx - 1); };
+  auto cy_of = [&](double v) { return std::clamp(static_cast<int>((v - ly) / csy), 0, ncy - 1); };
   cell_start_.assign(ncell + 1, 0);
   cell_of_.resize(n);
-  auto coord = [&](double v, int d) {
-    int c = static_cast<int>((v - lo[d]) / cell_size[d]);
-    return std::clamp(c, 0, nc[d] - 1);
-  };
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t c = (static_cast<std::size_t>(coord(p.z[i], 2)) * nc[1] + coord(p.y[i], 1)) * nc[0] +
-                          coord(p.x[i], 0);
-    cell_of_[i] = static_cast<std::int32_t>(c);
-    ++cell_start_[c + 1];
-  }
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    cell_of_[i] = static_cast<std::int32_t>(static_cast<std::size_t>(cy_of(p.y[i])) * ncx + cx_of(p.x[i]));
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   cell_items_.resize(n);
-  {
-    std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_items_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) cell_items_[fill_[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+  // Sort each column by z and pack the sorted particles' coordinates and reach contiguously.
+  sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n);
+#pragma omp parallel for schedule(dynamic, 1024)
+  for (std::size_t c = 0; c < ncell; ++c) {
+    const auto b0 = cell_items_.begin() + cell_start_[c], b1 = cell_items_.begin() + cell_start_[c + 1];
+    if (b1 - b0 > 1)
+      std::sort(b0, b1, [&](std::int32_t a, std::int32_t b) { return p.z[a] < p.z[b] || (p.z[a] == p.z[b] && a < b); });
+    for (auto it = b0; it != b1; ++it) {
+      const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
+      sx_[k] = p.x[*it]; sy_[k] = p.y[*it]; sz_[k] = p.z[*it]; sr_[k] = reach[*it];
+    }
   }
-  count_.resize(n);
-  for (;;) {
-    list_.resize(n * static_cast<std::size_t>(capacity_));  // rows are read only up to count_
-    int overflow = 0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(max : overflow)
-    for (std::size_t i = 0; i < n; ++i) {
-      const int cx = coord(p.x[i], 0), cy = coord(p.y[i], 1), cz = coord(p.z[i], 2);
-      int cnt = 0;
+  offset_.resize(n + 1);
+  offset_[0] = 0;
+  // One pass: each thread scans a contiguous range of particles into its own buffer, then the
+  // buffers are copied into the CSR list at the offsets the row counts give.
+  const int nthreads = omp_get_max_threads();
+  if (static_cast<int>(thread_rows_.size()) < nthreads) thread_rows_.resize(nthreads);
+  int longest = 0;
+#pragma omp parallel reduction(max : longest)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
+    std::vector<std::int32_t>& buf = thread_rows_[t];
+    std::size_t used = 0;
+    const double* sz = sz_.data();
+    for (std::size_t i = i0; i < i1; ++i) {
+      const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
+      const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = reach[i] + skin;
+      const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
+      // candidate ranges of the 3 x 3 columns around i, within the z window
+      std::int32_t k0[9], k1[9];
+      int ncol = 0;
+      std::size_t total = 0;
+      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y)
+        for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, ncx - 1); ++x) {
+          const std::size_t c = static_cast<std::size_t>(y) * ncx + x;
+          const double* b = sz + cell_start_[c];
+          const double* e = sz + cell_start_[c + 1];
+          const double* lo_it = std::lower_bound(b, e, zlo);
+          const double* hi_it = std::upper_bound(lo_it, e, zhi);
+          if (hi_it == lo_it) continue;
+          k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
+          k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
+          total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
+          ++ncol;
+        }
+      if (buf.size() < used + total) buf.resize(2 * (used + total) + 256);  // kept between builds
+      std::int32_t* out = buf.data() + used;
+      // branch-free distance filter: write every candidate, advance only past those within reach
+      std::size_t cnt = 0;
+      for (int q = 0; q < ncol; ++q)
+        for (std::int32_t k = k0[q]; k < k1[q]; ++k) {
+          const double rx = sx_[k] - xi, ry = sy_[k] - yi, rz = sz[k] - zi;
+          const double cut = ri + sr_[k];
+          out[cnt] = k;
+          cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) ? 1 : 0;
+        }
+      // the rare exclusions on the few that pass
       const bool fi = p.fixed[i] != 0;
       const std::int32_t bodyi = p.body[i];
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int z = cz + dz;
-        if (z < 0 || z >= nc[2]) continue;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int y = cy + dy;
-          if (y < 0 || y >= nc[1]) continue;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = cx + dx;
-            if (x < 0 || x >= nc[0]) continue;
-            const std::size_t c = (static_cast<std::size_t>(z) * nc[1] + y) * nc[0] + x;
-            for (std::int32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-              const std::int32_t j = cell_items_[k];
-              if (j == static_cast<std::int32_t>(i)) continue;
-              if (fi && p.fixed[j]) continue;
-              if (bodyi >= 0 && bodyi == p.body[j]) continue;
-              const double rx = p.x[j] - p.x[i], ry = p.y[j] - p.y[i], rz = p.z[j] - p.z[i];
-              const double cut = reach[i] + reach[j] + skin;
-              if (rx * rx + ry * ry + rz * rz > cut * cut) continue;
-              if (bonds.bonded(static_cast<std::int32_t>(i), j)) continue;
-              if (cnt < capacity_) list_[i * capacity_ + cnt] = j;
-              ++cnt;
-            }
-          }
-        }
+      std::size_t kept = 0;
+      for (std::size_t q = 0; q < cnt; ++q) {
+        const std::int32_t j = cell_items_[out[q]];
+        if (j == static_cast<std::int32_t>(i)) continue;
+        if (fi && p.fixed[j]) continue;
+        if (bodyi >= 0 && bodyi == p.body[j]) continue;
+        if (bonds.bonded(static_cast<std::int32_t>(i), j)) continue;
+        out[kept++] = j;
       }
-      count_[i] = cnt;
-      overflow = std::max(overflow, cnt);
+      // Sorted rows: the pair order, and hence every floating-point sum, is independent of
+      // the cell traversal order.
+      std::sort(out, out + kept);
+      offset_[i + 1] = static_cast<std::int64_t>(kept);
+      longest = std::max(longest, static_cast<int>(kept));
+      used += kept;
     }
-    if (overflow <= capacity_) break;
-    capacity_ = overflow + 8;  // rare: grow and rebuild (the only allocation after start-up)
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t i = 0; i < n; ++i) offset_[i + 1] += offset_[i];
+      const std::size_t all = static_cast<std::size_t>(offset_[n]);
+      // Grow with headroom so the list is rarely reallocated as contacts multiply.
+      if (all > list_.capacity()) list_.reserve(all + all / 2 + 1024);
+      list_.resize(all);
+    }
+    if (used > 0) std::copy(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(used), list_.begin() + offset_[i0]);
   }
-  // Sort each row so the pair order, and hence every floating-point sum, is independent of
-  // the cell traversal order.
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) std::sort(list_.begin() + i * capacity_, list_.begin() + i * capacity_ + count_[i]);
+  longest_row_ = longest;
 }
 
 }  // namespace weft

@@ -2,8 +2,9 @@
 // Neighbour search: a cell list bins particles, and a Verlet list with a skin stores, for every
 // particle, all candidates within its contact reach plus the skin. The list is full (each pair
 // appears in both rows), so force loops write only to their own particle: no atomics, and the
-// same result for any thread count. Rebuilt only when some particle has moved more than half
-// the skin since the last build.
+// same result for any thread count. Rows are stored compressed (CSR): row i is
+// list[offset[i] .. offset[i+1]), so the per-slot pair data the force loops read is contiguous.
+// Rebuilt only when some particle has moved more than half the skin since the last build.
 #include <cstdint>
 #include <vector>
 
@@ -20,21 +21,29 @@ class NeighborList {
   void build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach);
   bool needs_rebuild(const ParticleState& p) const;
 
-  int capacity() const { return capacity_; }
-  std::int32_t count(std::size_t i) const { return count_[i]; }
-  const std::int32_t* row(std::size_t i) const { return list_.data() + i * capacity_; }
-  std::size_t slot(std::size_t i, int k) const { return i * capacity_ + k; }
+  std::int32_t count(std::size_t i) const { return static_cast<std::int32_t>(offset_[i + 1] - offset_[i]); }
+  const std::int32_t* row(std::size_t i) const { return list_.data() + offset_[i]; }
+  std::size_t slot(std::size_t i, int k) const { return static_cast<std::size_t>(offset_[i]) + k; }
   std::size_t slots() const { return list_.size(); }
+  int longest_row() const { return longest_row_; }
   std::size_t pairs() const;  // total row entries (each pair counted twice)
   long builds() const { return builds_; }
   std::size_t bytes() const;
 
  private:
-  int capacity_ = 16;
-  std::vector<std::int32_t> count_, list_;
+  int longest_row_ = 0;
+  std::vector<std::int64_t> offset_;
+  std::vector<std::int32_t> list_;
   std::vector<double> xb_, yb_, zb_;
   // cell list scratch (kept between builds so no allocation after the first)
-  std::vector<std::int32_t> cell_start_, cell_items_, cell_of_;
+  std::vector<std::int32_t> cell_start_, cell_items_, cell_of_, fill_;
+  std::vector<double> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach
+  std::vector<std::vector<std::int32_t>> thread_rows_;  // per-thread row buffers of one build
+  std::size_t thread_rows_bytes() const {
+    std::size_t b = 0;
+    for (const auto& v : thread_rows_) b += v.capacity() * sizeof(std::int32_t);
+    return b;
+  }
   long builds_ = 0;
 };
 

@@ -15,7 +15,7 @@ namespace weft {
 // ---------------------------------------------------------------------------------------------
 // Free rotor (norm-preserving quaternion update).
 namespace {
-inline void cayley(double phi, double& c, double& s, double& qc, double& qs) {
+[[gnu::always_inline]] inline void cayley(double phi, double& c, double& s, double& qc, double& qs) {
   const double t = 0.5 * phi, t2 = t * t, inv = 1.0 / (1.0 + t2);
   c = (1.0 - t2) * inv;
   s = 2.0 * t * inv;
@@ -23,36 +23,45 @@ inline void cayley(double phi, double& c, double& s, double& qc, double& qs) {
   qc = r;
   qs = t * r;
 }
-inline void sub_rotate(int axis, Quat& q, Vec3& L, const Vec3& invI, double h) {
+// One sub-rotation about body axis `axis` by the angle L_axis invI_axis h: L turns the other way
+// (exact Cayley rotation), and q <- q (qc, qs e_axis), the products written out. Plain scalars so
+// the particle loop vectorises.
+template <int axis>
+[[gnu::always_inline]] inline void sub_rotate(double& qw, double& qx, double& qy, double& qz, double& Lx, double& Ly, double& Lz,
+                       double iix, double iiy, double iiz, double h) {
   double c, s, qc, qs;
-  // q <- q (qc, qs e_axis): the products below are q * Quat{qc, qs, 0, 0} etc. written out.
-  const Quat o = q;
-  if (axis == 0) {
-    cayley(L.x * invI.x * h, c, s, qc, qs);
-    const double ly = c * L.y + s * L.z, lz = -s * L.y + c * L.z;
-    L.y = ly; L.z = lz;
-    q = {o.w * qc - o.x * qs, o.x * qc + o.w * qs, o.y * qc + o.z * qs, o.z * qc - o.y * qs};
-  } else if (axis == 1) {
-    cayley(L.y * invI.y * h, c, s, qc, qs);
-    const double lx = c * L.x - s * L.z, lz = s * L.x + c * L.z;
-    L.x = lx; L.z = lz;
-    q = {o.w * qc - o.y * qs, o.x * qc - o.z * qs, o.y * qc + o.w * qs, o.z * qc + o.x * qs};
+  const double ow = qw, ox = qx, oy = qy, oz = qz;
+  if constexpr (axis == 0) {
+    cayley(Lx * iix * h, c, s, qc, qs);
+    const double ly = c * Ly + s * Lz, lz = -s * Ly + c * Lz;
+    Ly = ly; Lz = lz;
+    qw = ow * qc - ox * qs; qx = ox * qc + ow * qs; qy = oy * qc + oz * qs; qz = oz * qc - oy * qs;
+  } else if constexpr (axis == 1) {
+    cayley(Ly * iiy * h, c, s, qc, qs);
+    const double lx = c * Lx - s * Lz, lz = s * Lx + c * Lz;
+    Lx = lx; Lz = lz;
+    qw = ow * qc - oy * qs; qx = ox * qc - oz * qs; qy = oy * qc + ow * qs; qz = oz * qc + ox * qs;
   } else {
-    cayley(L.z * invI.z * h, c, s, qc, qs);
-    const double lx = c * L.x + s * L.y, ly = -s * L.x + c * L.y;
-    L.x = lx; L.y = ly;
-    q = {o.w * qc - o.z * qs, o.x * qc + o.y * qs, o.y * qc - o.x * qs, o.z * qc + o.w * qs};
+    cayley(Lz * iiz * h, c, s, qc, qs);
+    const double lx = c * Lx + s * Ly, ly = -s * Lx + c * Ly;
+    Lx = lx; Ly = ly;
+    qw = ow * qc - oz * qs; qx = ox * qc + oy * qs; qy = oy * qc - ox * qs; qz = oz * qc + ow * qs;
   }
+}
+[[gnu::always_inline]] inline void rotate_free_scalar(double& qw, double& qx, double& qy, double& qz, double& Lx, double& Ly, double& Lz,
+                               double iix, double iiy, double iiz, double h) {
+  sub_rotate<0>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, 0.5 * h);
+  sub_rotate<1>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, 0.5 * h);
+  sub_rotate<2>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, h);
+  sub_rotate<1>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, 0.5 * h);
+  sub_rotate<0>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, 0.5 * h);
+  const double inv = 1.0 / std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);  // remove round-off drift
+  qw *= inv; qx *= inv; qy *= inv; qz *= inv;
 }
 }  // namespace
 
 void rotate_free(Quat& q, Vec3& L, const Vec3& invI, double h) {
-  sub_rotate(0, q, L, invI, 0.5 * h);
-  sub_rotate(1, q, L, invI, 0.5 * h);
-  sub_rotate(2, q, L, invI, h);
-  sub_rotate(1, q, L, invI, 0.5 * h);
-  sub_rotate(0, q, L, invI, 0.5 * h);
-  q = q.normalized();  // remove round-off drift
+  rotate_free_scalar(q.w, q.x, q.y, q.z, L.x, L.y, L.z, invI.x, invI.y, invI.z, h);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -205,7 +214,7 @@ void Simulation::initialize() {
 
 // ---------------------------------------------------------------------------------------------
 // Forces.
-void Simulation::compute_forces() {
+void Simulation::compute_forces(PhaseClock* clock) {
   const std::size_t n = particles.size();
   auto& p = particles;
 #pragma omp parallel for schedule(static)
@@ -222,7 +231,9 @@ void Simulation::compute_forces() {
     }
   }
   compute_bar_forces(p, bonds, params.penalty, scratch);
+  if (clock) clock->lap(PhaseTimes::bars);
   compute_contact_forces(p, neighbors, params.contact, materials, c_.dt, scratch);
+  if (clock) clock->lap(PhaseTimes::contacts);
   // Rigid bodies: sum their particles' forces and torques.
   c_.projectile_contacts = 0;
   c_.leading_contacts = 0;
@@ -275,7 +286,9 @@ void Simulation::compute_forces() {
         scratch.wbx[i] = W.x; scratch.wby[i] = W.y; scratch.wbz[i] = W.z;
       }
     }
+    if (clock) clock->lap(PhaseTimes::bodies);
     compute_friction_heat(p, neighbors, dt, scratch);
+    if (clock) clock->lap(PhaseTimes::friction_heat);
   } else {
     std::fill(scratch.heat_friction.begin(), scratch.heat_friction.end(), 0.0);
   }
@@ -298,6 +311,7 @@ void Simulation::compute_forces() {
   c_.dissipated_damage += hd;
   c_.dissipated_viscous += hv;
   c_.dissipated_friction += hf;
+  if (clock) clock->lap(PhaseTimes::heat);
 }
 
 
@@ -400,18 +414,19 @@ void Simulation::drift(double h) {
   const double* __restrict iiz = p.inv_iz.data();
   const std::uint8_t* __restrict mobile = mobile_.data();
   double checksum = 0;  // NaN or infinity anywhere in the new positions shows here
-#pragma omp parallel for schedule(static) reduction(+ : checksum)
+  // Branch-free so the loop vectorises: a particle that does not move (fixed, or carried by a
+  // rigid body) drifts and turns by h = 0, which leaves it exactly where it is.
+#pragma omp parallel for simd schedule(static) reduction(+ : checksum)
   for (std::size_t i = 0; i < n; ++i) {
-    if (!mobile[i]) continue;
-    x[i] += h * vx[i];
-    y[i] += h * vy[i];
-    z[i] += h * vz[i];
+    const double hi = h * static_cast<double>(mobile[i]);  // mobile is 0 or 1
+    x[i] += hi * vx[i];
+    y[i] += hi * vy[i];
+    z[i] += hi * vz[i];
     checksum += x[i] + y[i] + z[i] + lx[i] + ly[i] + lz[i];
-    Quat q{qw[i], qx[i], qy[i], qz[i]};
-    Vec3 L{lx[i], ly[i], lz[i]};
-    rotate_free(q, L, {iix[i], iiy[i], iiz[i]}, h);
-    qw[i] = q.w; qx[i] = q.x; qy[i] = q.y; qz[i] = q.z;
-    lx[i] = L.x; ly[i] = L.y; lz[i] = L.z;
+    double w = qw[i], a = qx[i], b = qy[i], c = qz[i], Lx = lx[i], Ly = ly[i], Lz = lz[i];
+    rotate_free_scalar(w, a, b, c, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+    qw[i] = w; qx[i] = a; qy[i] = b; qz[i] = c;
+    lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
   }
   for (auto& b : bodies) {
     b.position += b.velocity * h;
@@ -474,22 +489,34 @@ void Simulation::recompute() {
 // The time step (ARCHITECTURE.md "One time step").
 void Simulation::step() {
   const double dt = c_.dt;
+  PhaseClock clock(times_);
   kick(0.5 * dt);                 // v(n+1/2), L(n+1/2)
+  clock.lap(PhaseTimes::kick);
   drift(dt);                      // x(n+1), q(n+1); rigid bodies carry their particles
+  clock.lap(PhaseTimes::drift);
   update_damage();                // criteria from the last strains, eq 4.41-4.43, 4.55
-  if (neighbors.needs_rebuild(particles)) {
+  clock.lap(PhaseTimes::damage);
+  const bool rebuild = neighbors.needs_rebuild(particles);
+  clock.lap(PhaseTimes::neighbor_check);
+  if (rebuild) {
     neighbors.build(particles, bonds, scratch.reach);
     if (scratch.ov.size() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
+    clock.lap(PhaseTimes::neighbor_build);
   }
   update_shape_matrices(particles, scratch);
+  clock.lap(PhaseTimes::shape);
   compute_overlaps(particles, neighbors, params.contact, scratch);  // volumes
+  clock.lap(PhaseTimes::overlaps);
   update_pressures();             // dU = -P dV, P = EOS(rho, u)
-  compute_forces();               // bars, contact, heat
+  clock.lap(PhaseTimes::pressures);
+  compute_forces(&clock);         // bars, contact, heat
   kick(0.5 * dt);                 // v(n+1)
+  clock.lap(PhaseTimes::kick);
   c_.time += dt;
   ++c_.steps;
   if (c_.fixed_dt > 0) return;
   const double next = stable_dt();
+  clock.lap(PhaseTimes::time_step);
   if (!(next > 0) || !std::isfinite(next))
     throw RunFailure(fmt::format("time step collapsed at t = {:.4f} us (estimate {})", c_.time, next));
   c_.dt = std::min(next, c_.dt * params.max_dt_growth);

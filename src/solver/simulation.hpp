@@ -1,6 +1,7 @@
 #pragma once
 // One impact simulation: the system (particles, bars, rigid projectile), the material laws, and
 // the explicit time-step loop. Simulation::step() is the whole time step (ARCHITECTURE.md).
+#include <chrono>
 #include <functional>
 #include <string>
 #include <vector>
@@ -48,6 +49,32 @@ struct SimulationCounters {
   double dissipated_damage = 0, dissipated_viscous = 0, dissipated_friction = 0;
 };
 
+// Wall time spent in each part of the time step (seconds, summed over steps): the profile that
+// `weft bench` prints. Costs two clock reads per part per step.
+struct PhaseTimes {
+  enum Phase { kick, drift, damage, neighbor_check, neighbor_build, shape, overlaps, pressures, bars, contacts,
+               bodies, friction_heat, heat, time_step, count };
+  static constexpr const char* names[count] = {"kick", "drift", "damage", "neighbor_check", "neighbor_build",
+                                               "shape", "overlaps", "pressures", "bars", "contacts",
+                                               "bodies", "friction_heat", "heat", "time_step"};
+  double seconds[count] = {};
+};
+
+// Adds the wall time since the last lap to one phase.
+class PhaseClock {
+ public:
+  explicit PhaseClock(PhaseTimes& t) : t_(t), last_(std::chrono::steady_clock::now()) {}
+  void lap(PhaseTimes::Phase ph) {
+    const auto now = std::chrono::steady_clock::now();
+    t_.seconds[ph] += std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  PhaseTimes& t_;
+  std::chrono::steady_clock::time_point last_;
+};
+
 class Simulation {
  public:
   // Build an empty simulation; add particles and bars, then call initialize().
@@ -84,6 +111,8 @@ class Simulation {
   // after_restore(), continues the run bit for bit (the neighbour list's content does not change
   // results: rows are sorted and pairs out of reach contribute nothing).
   const SimulationCounters& counters() const { return c_; }
+  const PhaseTimes& phase_times() const { return times_; }
+  void reset_phase_times() { times_ = PhaseTimes{}; }
   void restore_counters(const SimulationCounters& c) { c_ = c; }
   void after_restore();
 
@@ -104,7 +133,7 @@ class Simulation {
   Vec3 initial_direction() const { return direction_; }
 
  private:
-  void compute_forces();
+  void compute_forces(PhaseClock* clock = nullptr);
   void sort_particles_spatially();
   void update_damage();
   void update_pressures();
@@ -114,6 +143,7 @@ class Simulation {
   double stable_dt() const;
 
   SimulationCounters c_;
+  PhaseTimes times_;
   std::vector<std::uint8_t> mobile_;
   std::vector<std::uint8_t> leading_;  // projectile particles on the leading quarter
   bool state_finite_ = true;
