@@ -18,13 +18,14 @@ namespace {
 // The fixed benchmark workload (docs/performance.md): one layer of Style 706, 2.5 cm x 2.5 cm,
 // clamped on two edges, the FSP in contact from the first step at 300 m/s, 300 steps timed
 // after 20 warm-up steps, full physics (bars, rotation, contact, EOS, damage, viscosity).
-int cmd_bench(int threads, int steps, double skin_cm, bool as_json) {
+int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, bool as_json) {
   Scenario s;
   s.name = "bench";
   s.target.width_cm = 2.5;
   s.target.span_cm = 2.5;
   s.projectile.standoff_cm = 0.0;
   if (skin_cm > 0) s.run.skin_cm = skin_cm;
+  if (skin_steps >= 0) s.run.skin_speed_steps = skin_steps;
   s.resolve_derived();
   if (threads > 0) omp_set_num_threads(threads);
   const int nt = threads > 0 ? threads : omp_get_max_threads();
@@ -63,13 +64,14 @@ int cmd_bench(int threads, int steps, double skin_cm, bool as_json) {
 
 Registered register_bench(CLI::App& app) {
   auto* c = app.add_subcommand("bench", "time the fixed benchmark workload");
-  struct Opts { int threads = 0, steps = 300; double skin = 0; bool json = false; };
+  struct Opts { int threads = 0, steps = 300; double skin = 0, skin_steps = -1; bool json = false; };
   auto o = std::make_shared<Opts>();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)");
   c->add_option("--steps", o->steps, "timed steps")->check(CLI::Range(1, 1000000));
   c->add_option("--skin-cm", o->skin, "Verlet skin (default: the scenario default)")->check(CLI::Range(0.0, 0.1));
+  c->add_option("--skin-speed-steps", o->skin_steps, "speed term of the skin (default: the scenario default)")->check(CLI::Range(0.0, 1000.0));
   c->add_flag("--json", o->json, "JSON output");
-  return {c, [=] { return cmd_bench(o->threads, o->steps, o->skin, o->json); }};
+  return {c, [=] { return cmd_bench(o->threads, o->steps, o->skin, o->skin_steps, o->json); }};
 }
 
 }  // namespace weft::cli

@@ -11,7 +11,7 @@ namespace weft {
 void ForceScratch::resize_particles(std::size_t n) {
   for (auto* v : {&a00, &a01, &a02, &a11, &a12, &a22, &reach, &inertial_mass, &overlap_sum, &damage_increment,
                   &heat_damage, &heat_viscous, &heat_friction, &heat_conduction, &wx, &wy, &wz, &inv_rot,
-                  &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz})
+                  &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22})
     v->assign(n, 0.0);
   contacts.assign(n, 0);
 }
@@ -39,6 +39,10 @@ void update_shape_matrices(const ParticleState& p, ForceScratch& s) {
     if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
       const Vec3 w = R * Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]};
       s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
+      const double jx = p.inv_ix[i], jy = p.inv_iy[i], jz = p.inv_iz[i];
+      auto J = [&](int r, int c) { return R.m[r][0] * jx * R.m[c][0] + R.m[r][1] * jy * R.m[c][1] + R.m[r][2] * jz * R.m[c][2]; };
+      s.j00[i] = J(0, 0); s.j01[i] = J(0, 1); s.j02[i] = J(0, 2);
+      s.j11[i] = J(1, 1); s.j12[i] = J(1, 2); s.j22[i] = J(2, 2);
     } else if (p.fixed[i]) {
       s.wx[i] = s.wy[i] = s.wz[i] = 0;
     }
@@ -152,13 +156,13 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
     const Vec3 vi{p.vx[i], p.vy[i], p.vz[i]};
     const Vec3 wi{s.wx[i], s.wy[i], s.wz[i]};
     const double im_i = s.inertial_mass[i] > 0 ? 1.0 / s.inertial_mass[i] : 0.0;
-    const Mat3 Ri = rotation_matrix(p.orientation(i));
     // Rotational compliance of particle k at lever r for a unit tangential impulse along t:
     // (r x t) . I_world^-1 (r x t) (0 for fixed particles and rigid-body particles).
-    auto rot_compliance = [&](std::size_t k, const Mat3& R, const Vec3& r, const Vec3& t_dir) {
+    auto rot_compliance = [&](std::size_t k, const Vec3& r, const Vec3& t_dir) {
       if (s.inv_rot[k] == 0) return 0.0;
-      const Vec3 b = R.transpose_times(cross(r, t_dir));
-      return p.inv_ix[k] * b.x * b.x + p.inv_iy[k] * b.y * b.y + p.inv_iz[k] * b.z * b.z;
+      const Vec3 b = cross(r, t_dir);
+      return s.j00[k] * b.x * b.x + s.j11[k] * b.y * b.y + s.j22[k] * b.z * b.z +
+             2.0 * (s.j01[k] * b.x * b.y + s.j02[k] * b.x * b.z + s.j12[k] * b.y * b.z);
     };
     Vec3 f{}, t{};
     double stiff = 0, heat = 0, conducted = 0;
@@ -213,8 +217,8 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       // effective mass for sliding).
       const Vec3 t_dir = vt / vt_norm;
       const double im_j = s.inertial_mass[j] > 0 ? 1.0 / s.inertial_mass[j] : 0.0;
-      const double ci = rot_compliance(i, Ri, cp.rci, t_dir);
-      const double cj = s.inv_rot[j] == 0 ? 0.0 : rot_compliance(j, rotation_matrix(p.orientation(j)), cp.rcj, t_dir);
+      const double ci = rot_compliance(i, cp.rci, t_dir);
+      const double cj = rot_compliance(j, cp.rcj, t_dir);
       const double K = (im_i + im_j) + (ci + cj);
       double m_stick;
       if (fr.stick == StickMass::minimum) {

@@ -17,18 +17,17 @@ std::size_t NeighborList::bytes() const {
   return (list_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity()) * sizeof(std::int32_t) +
          offset_.capacity() * sizeof(std::int64_t) +
-         (xb_.capacity() * 3 + sx_.capacity() * 4) * sizeof(double) + thread_rows_bytes();
+         (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(double) + thread_rows_bytes();
 }
 
 bool NeighborList::needs_rebuild(const ParticleState& p) const {
   const std::size_t n = p.size();
   if (xb_.size() != n) return true;
-  const double lim2 = 0.25 * skin * skin;
   int flag = 0;
 #pragma omp parallel for reduction(| : flag) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double dx = p.x[i] - xb_[i], dy = p.y[i] - yb_[i], dz = p.z[i] - zb_[i];
-    if (dx * dx + dy * dy + dz * dz > lim2) flag |= 1;
+    if (dx * dx + dy * dy + dz * dz > hb_[i] * hb_[i]) flag |= 1;
   }
   return flag != 0;
 }
@@ -37,18 +36,22 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   const std::size_t n = p.size();
   ++builds_;
   xb_ = p.x; yb_ = p.y; zb_ = p.z;
+  hb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
+  const double h0 = 0.5 * skin;
 #pragma omp parallel for schedule(static) reduction(min : lx, ly) reduction(max : hx, hy, rmax)
   for (std::size_t i = 0; i < n; ++i) {
     lx = std::min(lx, p.x[i]); hx = std::max(hx, p.x[i]);
     ly = std::min(ly, p.y[i]); hy = std::max(hy, p.y[i]);
-    rmax = std::max(rmax, reach[i]);
+    const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    hb_[i] = std::max(h0, std::min(speed * horizon, 10.0 * h0));
+    rmax = std::max(rmax, reach[i] + hb_[i]);  // the widest search radius of any particle
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
   // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
   // about as many cells as the sheet has particles per layer.
-  const double cell = 2.0 * rmax + skin;
+  const double cell = 2.0 * rmax;
   const int ncx = std::max(1, std::min(static_cast<int>((hx - lx) / cell) + 1, 1 << 14));
   const int ncy = std::max(1, std::min(static_cast<int>((hy - ly) / cell) + 1, 1 << 14));
   const double csx = std::max(cell, (hx - lx) / ncx), csy = std::max(cell, (hy - ly) / ncy);
@@ -75,7 +78,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       std::sort(b0, b1, [&](std::int32_t a, std::int32_t b) { return p.z[a] < p.z[b] || (p.z[a] == p.z[b] && a < b); });
     for (auto it = b0; it != b1; ++it) {
       const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
-      sx_[k] = p.x[*it]; sy_[k] = p.y[*it]; sz_[k] = p.z[*it]; sr_[k] = reach[*it];
+      sx_[k] = p.x[*it]; sy_[k] = p.y[*it]; sz_[k] = p.z[*it]; sr_[k] = reach[*it] + hb_[*it];
     }
   }
   offset_.resize(n + 1);
@@ -94,7 +97,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     const double* sz = sz_.data();
     for (std::size_t i = i0; i < i1; ++i) {
       const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
-      const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = reach[i] + skin;
+      const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = reach[i] + hb_[i];
       const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
       // candidate ranges of the 3 x 3 columns around i, within the z window
       std::int32_t k0[9], k1[9];

@@ -4,7 +4,11 @@
 // appears in both rows), so force loops write only to their own particle: no atomics, and the
 // same result for any thread count. Rows are stored compressed (CSR): row i is
 // list[offset[i] .. offset[i+1]), so the per-slot pair data the force loops read is contiguous.
-// Rebuilt only when some particle has moved more than half the skin since the last build.
+// Skins are per particle: particle i may move h_i = max(skin / 2, |v_i| horizon) from where it was
+// at the last build, and the list holds every pair closer than reach_i + reach_j + h_i + h_j, so
+// no pair can come into reach unseen until some particle has moved more than its own h_i, which
+// triggers the next build. The speed term lets the projectile and the fabric riding on it carry
+// a wider margin instead of forcing a rebuild every few steps.
 #include <cstdint>
 #include <vector>
 
@@ -15,7 +19,8 @@ namespace weft {
 
 class NeighborList {
  public:
-  double skin = 0.004;  // cm
+  double skin = 0.004;     // cm: the smallest skin, h_i >= skin / 2
+  double horizon = 0.0;    // us: expected time between builds for the speed term (0: fixed skin)
 
   // reach[i]: the largest distance from particle i's centre to its surface (max semi-axis).
   void build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach);
@@ -34,7 +39,7 @@ class NeighborList {
   int longest_row_ = 0;
   std::vector<std::int64_t> offset_;
   std::vector<std::int32_t> list_;
-  std::vector<double> xb_, yb_, zb_;
+  std::vector<double> xb_, yb_, zb_, hb_;  // positions at the last build, and each particle's h_i
   // cell list scratch (kept between builds so no allocation after the first)
   std::vector<std::int32_t> cell_start_, cell_items_, cell_of_, fill_;
   std::vector<double> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach

@@ -174,7 +174,7 @@ void draw_panel(cairo_t* cr, const Particles& p, const Range& range, const Camer
 }
 
 void draw_colour_bar(cairo_t* cr, const Box& box, const Range& r, const std::string& field) {
-  const double bw = 22, top = box.y + 30, bottom = box.y + box.h - 20, left = box.x + 10;
+  const double bw = 22, top = box.y + 36, bottom = box.y + box.h - 20, left = box.x + 10;
   for (int k = 0; k < 256; ++k) {
     const double t0 = k / 256.0, t1 = (k + 1) / 256.0;
     const draw::Rgb c = draw::viridis((k + 0.5) / 256.0);
@@ -196,7 +196,15 @@ void draw_colour_bar(cairo_t* cr, const Box& box, const Range& r, const std::str
     cairo_stroke(cr);
     draw::text(cr, left + bw + 8, y, draw::tick_label(v, step), 13, 0, 0.5);
   }
-  draw::text(cr, left, box.y + 12, field_label(field), 14, 0, 0.5, true);
+  // The name above its unit, so a long label stays inside the bar's column.
+  const std::string label = field_label(field);
+  const auto cut = label.find(" (");
+  if (cut == std::string::npos) {
+    draw::text(cr, left, box.y + 12, label, 14, 0, 0.5, true);
+  } else {
+    draw::text(cr, left, box.y + 4, label.substr(0, cut), 14, 0, 0.5, true);
+    draw::text(cr, left, box.y + 20, label.substr(cut + 1), 13, 0, 0.5);
+  }
 }
 
 std::string describe_run(const std::string& run_dir) {

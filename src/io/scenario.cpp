@@ -288,6 +288,7 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("threads", s.run.threads, 0, 1024);
     r.get("time_step_safety", s.run.time_step_safety, 0.0, 1.0, true);
     r.get("skin_cm", s.run.skin_cm, 0.0, 1.0, true);
+    r.get("skin_speed_steps", s.run.skin_speed_steps, 0.0, 1000.0);
     r.get("stop_when_decided", s.run.stop_when_decided);
     r.get("energy_tolerance", s.run.energy_tolerance, 0.0, 10.0, true);
     r.finish();
@@ -408,6 +409,7 @@ std::string Scenario::resolved_toml() const {
                                   {"friction_stick_mass", physics.friction_stick_mass}});
   t.insert("run", toml::table{{"end_time_us", run.end_time_us}, {"threads", run.threads},
                               {"time_step_safety", run.time_step_safety}, {"skin_cm", run.skin_cm},
+                              {"skin_speed_steps", run.skin_speed_steps},
                               {"stop_when_decided", run.stop_when_decided}, {"energy_tolerance", run.energy_tolerance}});
   t.insert("output", toml::table{{"snapshot_interval_us", output.snapshot_interval_us},
                                  {"history_interval_us", output.history_interval_us},

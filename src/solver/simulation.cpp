@@ -106,6 +106,7 @@ Simulation::Simulation(const Scenario& s) {
   params.initial_temperature = s.physics.initial_temperature_k;
   params.time_step_safety = s.run.time_step_safety;
   params.skin = s.run.skin_cm;
+  params.skin_speed_steps = s.run.skin_speed_steps;
   sort_particles_spatially();
   initialize();
 }
@@ -471,14 +472,16 @@ double Simulation::stable_dt() const {
   return params.time_step_safety * 2.0 / std::sqrt(wmax2);
 }
 
-void Simulation::after_restore() {
+void Simulation::rebuild_neighbors() {
+  neighbors.horizon = params.skin_speed_steps * c_.dt;
   neighbors.build(particles, bonds, scratch.reach);
   if (scratch.ov.size() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
 }
 
+void Simulation::after_restore() { rebuild_neighbors(); }
+
 void Simulation::recompute() {
-  neighbors.build(particles, bonds, scratch.reach);
-  if (scratch.ov.size() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
+  rebuild_neighbors();
   update_shape_matrices(particles, scratch);
   compute_overlaps(particles, neighbors, params.contact, scratch);
   update_pressures();
@@ -499,8 +502,7 @@ void Simulation::step() {
   const bool rebuild = neighbors.needs_rebuild(particles);
   clock.lap(PhaseTimes::neighbor_check);
   if (rebuild) {
-    neighbors.build(particles, bonds, scratch.reach);
-    if (scratch.ov.size() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
+    rebuild_neighbors();
     clock.lap(PhaseTimes::neighbor_build);
   }
   update_shape_matrices(particles, scratch);

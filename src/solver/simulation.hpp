@@ -37,6 +37,7 @@ struct SimulationParams {
   double initial_temperature = 293;
   double time_step_safety = 0.5;
   double skin = 0.004;
+  double skin_speed_steps = 10;  // NeighborList::horizon = this many steps of dt
   double max_dt_growth = 1.05;
 };
 
@@ -134,6 +135,7 @@ class Simulation {
 
  private:
   void compute_forces(PhaseClock* clock = nullptr);
+  void rebuild_neighbors();  // build the list (skins from the current speeds and dt) and size the slot scratch
   void sort_particles_spatially();
   void update_damage();
   void update_pressures();
