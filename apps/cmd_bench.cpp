@@ -18,11 +18,12 @@ namespace {
 // The fixed benchmark workload (docs/performance.md): one layer of Style 706, 2.5 cm x 2.5 cm,
 // clamped on two edges, the FSP in contact from the first step at 300 m/s, 300 steps timed
 // after 20 warm-up steps, full physics (bars, rotation, contact, EOS, damage, viscosity).
-int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, bool as_json) {
+int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int layers, double size_cm, bool as_json) {
   Scenario s;
   s.name = "bench";
-  s.target.width_cm = 2.5;
-  s.target.span_cm = 2.5;
+  s.target.width_cm = size_cm;
+  s.target.span_cm = size_cm;
+  s.fabric.layers = layers;
   s.projectile.standoff_cm = 0.0;
   if (skin_cm > 0) s.run.skin_cm = skin_cm;
   if (skin_steps >= 0) s.run.skin_speed_steps = skin_steps;
@@ -38,7 +39,12 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, bool as
   std::size_t overlapping = 0;
   for (std::size_t k = 0; k < sim.scratch.ov.size(); ++k) overlapping += sim.scratch.ov[k] > 0 ? 1 : 0;
   const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
-  json j = {{"workload", "style706 1 layer 2.5x2.5 cm, fsp_22 flat cylinder at 300 m/s in contact, full physics"},
+  const std::string workload = fmt::format(
+      "style706, {} layer(s), {}x{} cm clamped on two edges, fsp_22 (chisel FSP) at 300 m/s in contact, full physics",
+      layers, size_cm, size_cm);
+  const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
+                                           sim.bonds.bytes());
+  json j = {{"workload", workload},
             {"ns_per_particle_step", ns},
             {"particles", sim.particles.size()},
             {"steps", steps},
@@ -48,7 +54,7 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, bool as
             {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / sim.particles.size()},
             {"overlapping_pairs_per_particle", static_cast<double>(overlapping) / sim.particles.size()},
             {"longest_row", sim.neighbors.longest_row()},
-            {"bytes_per_particle", static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes()) / sim.particles.size()}};
+            {"bytes_per_particle", bytes / sim.particles.size()}};
   json phases = json::object();
   for (int ph = 0; ph < PhaseTimes::count; ++ph)
     phases[PhaseTimes::names[ph]] = sim.phase_times().seconds[ph] * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
@@ -64,14 +70,16 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, bool as
 
 Registered register_bench(CLI::App& app) {
   auto* c = app.add_subcommand("bench", "time the fixed benchmark workload");
-  struct Opts { int threads = 0, steps = 300; double skin = 0, skin_steps = -1; bool json = false; };
+  struct Opts { int threads = 0, steps = 300; double skin = 0, skin_steps = -1, size = 2.5; int layers = 1; bool json = false; };
   auto o = std::make_shared<Opts>();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)");
   c->add_option("--steps", o->steps, "timed steps")->check(CLI::Range(1, 1000000));
   c->add_option("--skin-cm", o->skin, "Verlet skin (default: the scenario default)")->check(CLI::Range(0.0, 0.1));
   c->add_option("--skin-speed-steps", o->skin_steps, "speed term of the skin (default: the scenario default)")->check(CLI::Range(0.0, 1000.0));
+  c->add_option("--layers", o->layers, "fabric layers (default 1)")->check(CLI::Range(1, 64));
+  c->add_option("--size-cm", o->size, "side of the square patch (default 2.5)")->check(CLI::Range(1.0, 30.0));
   c->add_flag("--json", o->json, "JSON output");
-  return {c, [=] { return cmd_bench(o->threads, o->steps, o->skin, o->skin_steps, o->json); }};
+  return {c, [=] { return cmd_bench(o->threads, o->steps, o->skin, o->skin_steps, o->layers, o->size, o->json); }};
 }
 
 }  // namespace weft::cli

@@ -18,6 +18,11 @@ struct BondTable {
   std::vector<std::int32_t> offset, half_partner, half_bar;
 
   std::size_t bars() const { return bi.size(); }
+  std::size_t bytes() const {
+    return (bi.capacity() + bj.capacity() + offset.capacity() + half_partner.capacity() + half_bar.capacity()) *
+               sizeof(std::int32_t) +
+           (l0.capacity() + V0.capacity() + E.capacity() + mu.capacity() + damage.capacity()) * sizeof(double);
+  }
   void add(std::int32_t i, std::int32_t j, double l0_, double V0_, double E_, double mu_) {
     bi.push_back(i); bj.push_back(j); l0.push_back(l0_); V0.push_back(V0_); E.push_back(E_);
     mu.push_back(mu_); damage.push_back(0.0);

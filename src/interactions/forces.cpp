@@ -9,16 +9,25 @@
 namespace weft {
 
 void ForceScratch::resize_particles(std::size_t n) {
-  for (auto* v : {&a00, &a01, &a02, &a11, &a12, &a22, &reach, &inertial_mass, &overlap_sum, &damage_increment,
+  for (auto* v : {&a00, &a01, &a02, &a11, &a12, &a22, &reach, &inertial_mass, &damage_increment,
                   &heat_damage, &heat_viscous, &heat_friction, &heat_conduction, &wx, &wy, &wz, &inv_rot,
-                  &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22})
+                  &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22, &bar_k, &bar_rk})
     v->assign(n, 0.0);
   contacts.assign(n, 0);
 }
+std::size_t ForceScratch::bytes() const {
+  std::size_t b = 0;
+  for (const auto* v : {&a00, &a01, &a02, &a11, &a12, &a22, &reach, &inertial_mass, &damage_increment,
+                        &heat_damage, &heat_viscous, &heat_friction, &heat_conduction, &wx, &wy, &wz, &inv_rot,
+                        &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22,
+                        &bar_k, &bar_rk, &bar_fx, &bar_fy, &bar_fz, &bar_tx, &bar_ty, &bar_tz, &bar_strain,
+                        &bar_heat, &ov})
+    b += v->capacity() * sizeof(double);
+  return b + contacts.capacity() * sizeof(std::int32_t) + pair.capacity() * sizeof(PairSlot);
+}
+
 void ForceScratch::resize_bars(std::size_t n) {
-  for (auto* v : {&bar_fx, &bar_fy, &bar_fz, &bar_tx, &bar_ty, &bar_tz, &bar_strain, &bar_energy, &rot_energy,
-                  &bar_stiffness, &bar_rot_stiffness, &bar_heat})
-    v->assign(n, 0.0);
+  for (auto* v : {&bar_fx, &bar_fy, &bar_fz, &bar_tx, &bar_ty, &bar_tz, &bar_strain, &bar_heat}) v->assign(n, 0.0);
 }
 
 void ForceScratch::resize_slots(std::size_t n) {
@@ -90,7 +99,33 @@ inline Vec3 contact_slip(const ContactPoint& c, const Vec3& vi, const Vec3& wi, 
 }
 }  // namespace
 
-void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s) {
+void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
+  const double dV = p.vol[i] - p.vol_prev[i];
+  const double mu = p.vol_ref[i] / p.vol[i] - 1.0;
+  const double inv_m = 1.0 / p.mass[i];
+  const double P0 = p.pressure[i];
+  const double Ustar = p.internal_energy[i] - P0 * dV;
+  const double Pstar = eos.clipped_pressure(mu, Ustar * inv_m);
+  const double U = p.internal_energy[i] - 0.5 * (P0 + Pstar) * dV;
+  p.internal_energy[i] = U;
+  p.pressure[i] = eos.clipped_pressure(mu, U * inv_m);
+  p.vol_prev[i] = p.vol[i];
+  // dP/dmu V_ref / V^2 (= -dP/dV)
+  s.eos_stiffness[i] = eos.stiffness(mu, U * inv_m) * p.vol_ref[i] / (p.vol[i] * p.vol[i]);
+}
+
+void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s) {
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double mui = p.vol_ref[i] / p.vol[i] - 1.0;
+    s.eos_stiffness[i] = materials[p.material[i]].eos.stiffness(mui, p.internal_energy[i] / p.mass[i]) *
+                         p.vol_ref[i] / (p.vol[i] * p.vol[i]);
+  }
+}
+
+void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
+                      const std::vector<Material>* materials) {
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -124,9 +159,9 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       touching += po.area > 0 ? 1 : 0;
       osum += po.volume;
     }
-    s.overlap_sum[i] = osum;
     s.contacts[i] = touching;
     p.vol[i] = p.vol_free[i] - law.overlap_share * osum;
+    if (materials) compression_update(p, i, (*materials)[p.material[i]].eos, s);
   }
 }
 
@@ -134,13 +169,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
                             const std::vector<Material>& materials, double dt, ForceScratch& s) {
   const std::size_t n = p.size();
   const double w = law.overlap_share;
-  // Each particle's bulk stiffness dP/dmu V_ref / V^2 (= -dP/dV), once per particle.
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double mui = p.vol_ref[i] / p.vol[i] - 1.0;
-    s.eos_stiffness[i] = materials[p.material[i]].eos.stiffness(mui, p.internal_energy[i] / p.mass[i]) *
-                         p.vol_ref[i] / (p.vol[i] * p.vol[i]);
-  }
+  // (s.eos_stiffness, each particle's bulk stiffness, comes from compute_overlaps.)
   const ContactFriction& fr = law.friction;
   bool any_yield = false;
   for (const Material& m : materials) any_yield = any_yield || m.bingham_yield_stress > 0;
@@ -288,18 +317,16 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
     const Quat ei = p.orientation(i);
     const Quat ej = RotationalPenalty::aligned(ei, p.orientation(j));
     const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
-    const double de2 = (ei.w - ej.w) * (ei.w - ej.w) + (ei.x - ej.x) * (ei.x - ej.x) +
-                       (ei.y - ej.y) * (ei.y - ej.y) + (ei.z - ej.z) * (ei.z - ej.z);
-    const double rot0 = V0 * penalty.kappa * mu * de2;     // undamaged rotational energy
     s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
     s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
     s.bar_strain[b] = eps;
-    s.bar_energy[b] = TensionBar::energy(V0, E, dmg, l, l0);
-    s.rot_energy[b] = (1.0 - dmg) * rot0;
-    s.bar_stiffness[b] = (1.0 - dmg) * TensionBar::stiffness(V0, E, l0);
-    s.bar_rot_stiffness[b] = (1.0 - dmg) * penalty.stiffness(V0, mu);
     const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
-    s.bar_heat[b] = dd > 0 ? 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd : 0.0;
+    double heat = 0.0;
+    if (dd > 0) {
+      const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
+      heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
+    }
+    s.bar_heat[b] = heat;
     bonds.damage[b] = dmg;
   }
   // Pass B, per particle: gather its bars (each particle writes only itself).
@@ -308,26 +335,52 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
     Vec3 f{}, t{};
-    double eps_sum = 0, stiff = 0, rstiff = 0, heat = 0;
+    double eps_sum = 0, heat = 0;
     for (std::int32_t h = b0; h < b1; ++h) {
       const std::int32_t b = bonds.half_bar[h];
       const double sign = bonds.bi[b] == static_cast<std::int32_t>(i) ? 1.0 : -1.0;
       f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
       t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
       eps_sum += s.bar_strain[b];
-      stiff += s.bar_stiffness[b];
-      rstiff += s.bar_rot_stiffness[b];
       heat += s.bar_heat[b];
     }
-    if (!p.fixed[i]) {
-      p.fx[i] += f.x; p.fy[i] += f.y; p.fz[i] += f.z;
-      p.tx[i] += t.x; p.ty[i] += t.y; p.tz[i] += t.z;
-    }
-    p.stiffness[i] += stiff;
-    p.rot_stiffness[i] += rstiff;
+    if (p.fixed[i]) f = t = Vec3{};
+    p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
+    p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
+    p.stiffness[i] = s.bar_k[i];
+    p.rot_stiffness[i] = s.bar_rk[i];
     p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
     s.heat_damage[i] = heat;
   }
+}
+
+void init_bar_stiffness(const ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,
+                        ForceScratch& s) {
+  const std::size_t n = p.size();
+  s.bar_k.assign(n, 0.0);
+  s.bar_rk.assign(n, 0.0);
+  for (std::size_t b = 0; b < bonds.bars(); ++b) {
+    const double k = TensionBar::stiffness(bonds.V0[b], bonds.E[b], bonds.l0[b]);
+    const double kr = penalty.stiffness(bonds.V0[b], bonds.mu[b]);
+    for (const std::int32_t i : {bonds.bi[b], bonds.bj[b]}) {
+      s.bar_k[i] += k;
+      s.bar_rk[i] += kr;
+    }
+  }
+}
+
+BarEnergies bar_energies(const ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty) {
+  const std::size_t nb = bonds.bars();
+  double eb = 0, er = 0;
+#pragma omp parallel for schedule(static) reduction(+ : eb, er)
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
+    const double l = norm(Vec3{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]});
+    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
+    eb += TensionBar::energy(bonds.V0[b], bonds.E[b], dmg, l, bonds.l0[b]);
+    er += penalty.energy(bonds.V0[b], bonds.mu[b], dmg, p.orientation(i), p.orientation(j));
+  }
+  return {eb, er};
 }
 
 }  // namespace weft

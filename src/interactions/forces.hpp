@@ -19,14 +19,15 @@ struct ForceScratch {
   std::vector<double> a00, a01, a02, a11, a12, a22;  // A = R diag(1/a^2) R^T per particle
   std::vector<double> reach;                          // max semi-axis
   std::vector<double> inertial_mass;                  // own mass, rigid body mass, or 0 (= infinite)
-  std::vector<double> overlap_sum;                    // sum of pair overlaps per particle
   std::vector<double> damage_increment;               // this step's damage increase per particle
   std::vector<double> heat_damage, heat_viscous, heat_friction;  // this step's heat per particle
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
-  // Per bar: force and torque on its first particle (minus on the second), strain, stored
-  // energies, stiffnesses and this step's damage heat per end.
-  std::vector<double> bar_fx, bar_fy, bar_fz, bar_tx, bar_ty, bar_tz, bar_strain, bar_energy, rot_energy,
-      bar_stiffness, bar_rot_stiffness, bar_heat;
+  // Per bar: force and torque on its first particle (minus on the second), strain and this
+  // step's damage heat per end. (Stored energies are computed on demand: bar_energies().)
+  std::vector<double> bar_fx, bar_fy, bar_fz, bar_tx, bar_ty, bar_tz, bar_strain, bar_heat;
+  // Per particle: the undamaged stiffness of its bars, translational and rotational (the time
+  // step bound; damage only lowers it, so this is conservative).
+  std::vector<double> bar_k, bar_rk;
   std::vector<double> wx, wy, wz;                     // world angular velocity (rigid body's for its particles)
   std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
   std::vector<double> j00, j01, j02, j11, j12, j22;   // world inverse inertia R diag(1/I) R^T (free particles)
@@ -45,6 +46,7 @@ struct ForceScratch {
   std::vector<double> ov;
   std::vector<PairSlot> pair;
   void resize_particles(std::size_t n);
+  std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);
   void resize_bars(std::size_t n);
 };
@@ -66,7 +68,16 @@ struct ContactLaw {
 void update_shape_matrices(const ParticleState& p, ForceScratch& s);
 // Pass 1: overlaps of every listed pair, and each particle's current volume (model.md):
 //   V_i = V_free_i - share * sum_j O_ij.
-void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s);
+// With materials given, each particle's compression work, pressure and bulk stiffness follow at
+// once from its new volume (compression_update), in the same loop.
+void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
+                      const std::vector<Material>* materials = nullptr);
+// Compression work of particle i: dU = -P dV, trapezoidal in P (predictor-corrector), then the
+// new pressure from the equation of state (eqs 4.46, 4.50), clipped at zero; and its bulk
+// stiffness -dP/dV for the contact stiffness.
+void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s);
+// The bulk stiffness alone, for every particle (initial state).
+void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s);
 // Pass 2: contact forces and torques from the pressures, F_i = share (P_i + P_j) dO/dc_j, plus the
 // pairwise viscosity and the contact friction (eqs 5.30-5.42, with its torques r_c x f); adds to
 // p.fx..p.tz and the per-particle stiffness, sets this step's viscous heat and each slot's
@@ -80,6 +91,16 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
 void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s);
 // Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
 // released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2).
+// Pass B assigns (not adds) each particle's force, torque and stiffness, so it runs first.
 void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
+// Once, after the bars exist: each particle's undamaged bar stiffness (s.bar_k, s.bar_rk).
+void init_bar_stiffness(const ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,
+                        ForceScratch& s);
+// Stored energies of all bars at the current state: tension (eq 4.36) and rotational penalty
+// (eq 4.37), damage included.
+struct BarEnergies {
+  double strain = 0, rotational = 0;
+};
+BarEnergies bar_energies(const ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty);
 
 }  // namespace weft

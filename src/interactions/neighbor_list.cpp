@@ -17,7 +17,7 @@ std::size_t NeighborList::bytes() const {
   return (list_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity()) * sizeof(std::int32_t) +
          offset_.capacity() * sizeof(std::int64_t) +
-         (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(double) + thread_rows_bytes();
+         (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + thread_rows_bytes();
 }
 
 bool NeighborList::needs_rebuild(const ParticleState& p) const {
@@ -27,7 +27,8 @@ bool NeighborList::needs_rebuild(const ParticleState& p) const {
 #pragma omp parallel for reduction(| : flag) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double dx = p.x[i] - xb_[i], dy = p.y[i] - yb_[i], dz = p.z[i] - zb_[i];
-    if (dx * dx + dy * dy + dz * dz > hb_[i] * hb_[i]) flag |= 1;
+    const double h = static_cast<double>(hb_[i]) - kSlack;
+    if (dx * dx + dy * dy + dz * dz > h * h) flag |= 1;
   }
   return flag != 0;
 }
@@ -35,8 +36,7 @@ bool NeighborList::needs_rebuild(const ParticleState& p) const {
 void NeighborList::build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach) {
   const std::size_t n = p.size();
   ++builds_;
-  xb_ = p.x; yb_ = p.y; zb_ = p.z;
-  hb_.resize(n);
+  xb_.resize(n); yb_.resize(n); zb_.resize(n); hb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
   const double h0 = 0.5 * skin;
 #pragma omp parallel for schedule(static) reduction(min : lx, ly) reduction(max : hx, hy, rmax)
@@ -44,8 +44,10 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     lx = std::min(lx, p.x[i]); hx = std::max(hx, p.x[i]);
     ly = std::min(ly, p.y[i]); hy = std::max(hy, p.y[i]);
     const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-    hb_[i] = std::max(h0, std::min(speed * horizon, 10.0 * h0));
-    rmax = std::max(rmax, reach[i] + hb_[i]);  // the widest search radius of any particle
+    const double h = std::max(h0, std::min(speed * horizon, 10.0 * h0));
+    xb_[i] = static_cast<float>(p.x[i]); yb_[i] = static_cast<float>(p.y[i]); zb_[i] = static_cast<float>(p.z[i]);
+    hb_[i] = static_cast<float>(h);
+    rmax = std::max(rmax, reach[i] + h + kSlack);  // the widest search radius of any particle
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
@@ -78,7 +80,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       std::sort(b0, b1, [&](std::int32_t a, std::int32_t b) { return p.z[a] < p.z[b] || (p.z[a] == p.z[b] && a < b); });
     for (auto it = b0; it != b1; ++it) {
       const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
-      sx_[k] = p.x[*it]; sy_[k] = p.y[*it]; sz_[k] = p.z[*it]; sr_[k] = reach[*it] + hb_[*it];
+      sx_[k] = static_cast<float>(p.x[*it]); sy_[k] = static_cast<float>(p.y[*it]); sz_[k] = static_cast<float>(p.z[*it]);
+      sr_[k] = static_cast<float>(reach[*it] + hb_[*it] + kSlack);
     }
   }
   offset_.resize(n + 1);
@@ -94,7 +97,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
     std::vector<std::int32_t>& buf = thread_rows_[t];
     std::size_t used = 0;
-    const double* sz = sz_.data();
+    const float* sz = sz_.data();
     for (std::size_t i = i0; i < i1; ++i) {
       const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
       const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = reach[i] + hb_[i];
@@ -106,24 +109,24 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y)
         for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, ncx - 1); ++x) {
           const std::size_t c = static_cast<std::size_t>(y) * ncx + x;
-          const double* b = sz + cell_start_[c];
-          const double* e = sz + cell_start_[c + 1];
-          const double* lo_it = std::lower_bound(b, e, zlo);
-          const double* hi_it = std::upper_bound(lo_it, e, zhi);
+          const float* b = sz + cell_start_[c];
+          const float* e = sz + cell_start_[c + 1];
+          const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
+          const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
           if (hi_it == lo_it) continue;
           k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
           k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
           total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
           ++ncol;
         }
-      if (buf.size() < used + total) buf.resize(2 * (used + total) + 256);  // kept between builds
+      if (buf.size() < used + total) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
       std::int32_t* out = buf.data() + used;
       // branch-free distance filter: write every candidate, advance only past those within reach
       std::size_t cnt = 0;
       for (int q = 0; q < ncol; ++q)
         for (std::int32_t k = k0[q]; k < k1[q]; ++k) {
           const double rx = sx_[k] - xi, ry = sy_[k] - yi, rz = sz[k] - zi;
-          const double cut = ri + sr_[k];
+          const double cut = ri + static_cast<double>(sr_[k]);
           out[cnt] = k;
           cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) ? 1 : 0;
         }

@@ -19,6 +19,7 @@ namespace weft {
 
 class NeighborList {
  public:
+  static constexpr double kSlack = 1e-5;  // cm, covers single-precision rounding of coordinates below ~50 cm
   double skin = 0.004;     // cm: the smallest skin, h_i >= skin / 2
   double horizon = 0.0;    // us: expected time between builds for the speed term (0: fixed skin)
 
@@ -39,10 +40,12 @@ class NeighborList {
   int longest_row_ = 0;
   std::vector<std::int64_t> offset_;
   std::vector<std::int32_t> list_;
-  std::vector<double> xb_, yb_, zb_, hb_;  // positions at the last build, and each particle's h_i
+  // Positions at the last build and each particle's h_i, in single precision: the rebuild test
+  // keeps a margin (kSlack) larger than their rounding, so it stays conservative.
+  std::vector<float> xb_, yb_, zb_, hb_;
   // cell list scratch (kept between builds so no allocation after the first)
   std::vector<std::int32_t> cell_start_, cell_items_, cell_of_, fill_;
-  std::vector<double> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach
+  std::vector<float> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach (+ kSlack in the cut-off)
   std::vector<std::vector<std::int32_t>> thread_rows_;  // per-thread row buffers of one build
   std::size_t thread_rows_bytes() const {
     std::size_t b = 0;

@@ -73,6 +73,6 @@ class BinaryReader {
   std::size_t pos_ = 0;
 };
 
-inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '1'};
+inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '2'};  // 2: no per-bar energies
 
 }  // namespace weft

@@ -65,8 +65,6 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
   w.put(sim.counters());
   sim.particles.for_each_field([&](auto& v) { w.put_vec(v); });
   w.put_vec(sim.bonds.damage);
-  w.put_vec(sim.scratch.bar_energy);
-  w.put_vec(sim.scratch.rot_energy);
   w.put<std::uint64_t>(sim.bodies.size());
   for (const auto& b : sim.bodies) {
     for (const Vec3& v : {b.position, b.velocity, b.angular_momentum, b.force, b.torque}) w.put(v);
@@ -337,8 +335,6 @@ nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt) {
   const std::size_t n = sim.particles.size();
   sim.particles.for_each_field([&](auto& v) { r.get_vec(v, n); });
   r.get_vec(sim.bonds.damage, sim.bonds.bars());
-  r.get_vec(sim.scratch.bar_energy, sim.bonds.bars());
-  r.get_vec(sim.scratch.rot_energy, sim.bonds.bars());
   if (r.get<std::uint64_t>() != sim.bodies.size()) r.fail("rigid body count does not match the scenario");
   for (auto& b : sim.bodies) {
     for (Vec3* v : {&b.position, &b.velocity, &b.angular_momentum, &b.force, &b.torque}) *v = r.get<Vec3>();

@@ -208,6 +208,8 @@ void Simulation::initialize() {
     particles.vol_prev[i] = particles.vol[i];
     particles.pressure[i] = 0;
   }
+  update_eos_stiffness(particles, materials, scratch);
+  init_bar_stiffness(particles, bonds, params.penalty, scratch);
   compute_forces();
   c_.dt = c_.fixed_dt > 0 ? c_.fixed_dt : stable_dt();
   initialized_ = true;
@@ -218,12 +220,6 @@ void Simulation::initialize() {
 void Simulation::compute_forces(PhaseClock* clock) {
   const std::size_t n = particles.size();
   auto& p = particles;
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p.fx[i] = p.fy[i] = p.fz[i] = 0;
-    p.tx[i] = p.ty[i] = p.tz[i] = 0;
-    p.stiffness[i] = p.rot_stiffness[i] = 0;
-  }
   // Rigid bodies' particles turn with their body (friction's contact-point velocities).
   for (const auto& b : bodies) {
     const Vec3 w = b.angular_velocity_world();
@@ -231,7 +227,7 @@ void Simulation::compute_forces(PhaseClock* clock) {
       scratch.wx[i] = w.x; scratch.wy[i] = w.y; scratch.wz[i] = w.z;
     }
   }
-  compute_bar_forces(p, bonds, params.penalty, scratch);
+  compute_bar_forces(p, bonds, params.penalty, scratch);  // assigns forces, torques, stiffness
   if (clock) clock->lap(PhaseTimes::bars);
   compute_contact_forces(p, neighbors, params.contact, materials, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::contacts);
@@ -315,27 +311,6 @@ void Simulation::compute_forces(PhaseClock* clock) {
   if (clock) clock->lap(PhaseTimes::heat);
 }
 
-
-// Compression work: dU = -P dV, trapezoidal in P (predictor-corrector), then the new pressure
-// from the equation of state (eqs 4.46, 4.50), clipped at zero.
-void Simulation::update_pressures() {
-  auto& p = particles;
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dV = p.vol[i] - p.vol_prev[i];
-    const EquationOfState& eos = materials[p.material[i]].eos;
-    const double mu = p.vol_ref[i] / p.vol[i] - 1.0;
-    const double inv_m = 1.0 / p.mass[i];
-    const double P0 = p.pressure[i];
-    const double Ustar = p.internal_energy[i] - P0 * dV;
-    const double Pstar = eos.clipped_pressure(mu, Ustar * inv_m);
-    const double U = p.internal_energy[i] - 0.5 * (P0 + Pstar) * dV;
-    p.internal_energy[i] = U;
-    p.pressure[i] = eos.clipped_pressure(mu, U * inv_m);
-    p.vol_prev[i] = p.vol[i];
-  }
-}
 
 // Failure (section 4.5): the average strain above the (rate-dependent) failure strain, or the
 // temperature above the melt/char temperature, switches damage on; it then grows by 1/n_hat per
@@ -483,8 +458,7 @@ void Simulation::after_restore() { rebuild_neighbors(); }
 void Simulation::recompute() {
   rebuild_neighbors();
   update_shape_matrices(particles, scratch);
-  compute_overlaps(particles, neighbors, params.contact, scratch);
-  update_pressures();
+  compute_overlaps(particles, neighbors, params.contact, scratch, &materials);
   compute_forces();
 }
 
@@ -507,10 +481,8 @@ void Simulation::step() {
   }
   update_shape_matrices(particles, scratch);
   clock.lap(PhaseTimes::shape);
-  compute_overlaps(particles, neighbors, params.contact, scratch);  // volumes
-  clock.lap(PhaseTimes::overlaps);
-  update_pressures();             // dU = -P dV, P = EOS(rho, u)
-  clock.lap(PhaseTimes::pressures);
+  compute_overlaps(particles, neighbors, params.contact, scratch, &materials);  // volumes; dU = -P dV, P = EOS
+  clock.lap(PhaseTimes::overlaps_pressures);
   compute_forces(&clock);         // bars, contact, heat
   kick(0.5 * dt);                 // v(n+1)
   clock.lap(PhaseTimes::kick);
@@ -529,13 +501,9 @@ void Simulation::step() {
 EnergyLedger Simulation::energy() const {
   const auto& p = particles;
   const std::size_t n = p.size();
-  double ke = 0, kr = 0, eb = 0, er = 0, U = 0, Q = 0;
-  const std::size_t nb = std::min(scratch.bar_energy.size(), bonds.bars());
-#pragma omp parallel for schedule(static) reduction(+ : eb, er)
-  for (std::size_t b = 0; b < nb; ++b) {
-    eb += scratch.bar_energy[b];
-    er += scratch.rot_energy[b];
-  }
+  double ke = 0, kr = 0, U = 0, Q = 0;
+  const BarEnergies bars = bar_energies(p, bonds, params.penalty);
+  const double eb = bars.strain, er = bars.rotational;
 #pragma omp parallel for schedule(static) reduction(+ : ke, kr, U, Q)
   for (std::size_t i = 0; i < n; ++i) {
     U += p.internal_energy[i];

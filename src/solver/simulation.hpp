@@ -53,10 +53,10 @@ struct SimulationCounters {
 // Wall time spent in each part of the time step (seconds, summed over steps): the profile that
 // `weft bench` prints. Costs two clock reads per part per step.
 struct PhaseTimes {
-  enum Phase { kick, drift, damage, neighbor_check, neighbor_build, shape, overlaps, pressures, bars, contacts,
+  enum Phase { kick, drift, damage, neighbor_check, neighbor_build, shape, overlaps_pressures, bars, contacts,
                bodies, friction_heat, heat, time_step, count };
   static constexpr const char* names[count] = {"kick", "drift", "damage", "neighbor_check", "neighbor_build",
-                                               "shape", "overlaps", "pressures", "bars", "contacts",
+                                               "shape", "overlaps_pressures", "bars", "contacts",
                                                "bodies", "friction_heat", "heat", "time_step"};
   double seconds[count] = {};
 };
@@ -108,7 +108,7 @@ class Simulation {
   // Override the adaptive step (tests).
   void set_fixed_dt(double dt) { c_.fixed_dt = dt; c_.dt = dt; }
   // Checkpoints: restoring every ParticleState array (forces and torques included), bonds.damage,
-  // bodies, scratch.bar_energy / scratch.rot_energy (per bar) and these counters, then calling
+  // bodies and these counters, then calling
   // after_restore(), continues the run bit for bit (the neighbour list's content does not change
   // results: rows are sorted and pairs out of reach contribute nothing).
   const SimulationCounters& counters() const { return c_; }
@@ -138,7 +138,6 @@ class Simulation {
   void rebuild_neighbors();  // build the list (skins from the current speeds and dt) and size the slot scratch
   void sort_particles_spatially();
   void update_damage();
-  void update_pressures();
   void kick(double h);
   void drift(double h);
   void sync_bodies();
