@@ -267,10 +267,12 @@ void Simulation::compute_forces(PhaseClock* clock) {
       scratch.vbx[i] = p.vx[i] + a * p.fx[i];
       scratch.vby[i] = p.vy[i] + a * p.fy[i];
       scratch.vbz[i] = p.vz[i] + a * p.fz[i];
-      const Mat3 R = rotation_matrix(p.orientation(i));
-      const Vec3 Lb = Vec3{p.lx[i], p.ly[i], p.lz[i]} + R.transpose_times({p.tx[i], p.ty[i], p.tz[i]}) * (0.5 * dt);
-      const Vec3 w = R * Vec3{Lb.x * p.inv_ix[i], Lb.y * p.inv_iy[i], Lb.z * p.inv_iz[i]};
-      scratch.wbx[i] = w.x; scratch.wby[i] = w.y; scratch.wbz[i] = w.z;
+      // R diag(1/I) (L + R^T tau dt/2) = omega + I_world^-1 tau dt/2 (both from the shape pass)
+      const auto& s = scratch;
+      const double h = 0.5 * dt, tx = p.tx[i] * h, ty = p.ty[i] * h, tz = p.tz[i] * h;
+      scratch.wbx[i] = s.wx[i] + s.j00[i] * tx + s.j01[i] * ty + s.j02[i] * tz;
+      scratch.wby[i] = s.wy[i] + s.j01[i] * tx + s.j11[i] * ty + s.j12[i] * tz;
+      scratch.wbz[i] = s.wz[i] + s.j02[i] * tx + s.j12[i] * ty + s.j22[i] * tz;
     }
     for (const auto& b : bodies) {
       const Vec3 V = b.velocity + b.force * (0.5 * dt / b.mass);
@@ -378,36 +380,57 @@ void Simulation::kick(double h) {
   translational_kinetic_ = 0.5 * ke;
 }
 
-void Simulation::drift(double h) {
+// The first half kick and the drift, fused in one pass over the particles (velocity Verlet's
+// v(n+1/2) = v(n) + hk F/m, L(n+1/2) = L(n) + hk R^T tau, then x(n+1) = x(n) + hd v(n+1/2) and the
+// free-rotor update of q with L(n+1/2)). Branch-free so the loop vectorises: a particle that does
+// not move (fixed, or carried by a rigid body) kicks, drifts and turns by 0, which leaves it
+// exactly where it is.
+void Simulation::kick_drift(double hk, double hd) {
   auto& p = particles;
   const std::size_t n = p.size();
   double* __restrict x = p.x.data(); double* __restrict y = p.y.data(); double* __restrict z = p.z.data();
-  const double* __restrict vx = p.vx.data(); const double* __restrict vy = p.vy.data(); const double* __restrict vz = p.vz.data();
+  double* __restrict vx = p.vx.data(); double* __restrict vy = p.vy.data(); double* __restrict vz = p.vz.data();
   double* __restrict qw = p.qw.data(); double* __restrict qx = p.qx.data();
   double* __restrict qy = p.qy.data(); double* __restrict qz = p.qz.data();
   double* __restrict lx = p.lx.data(); double* __restrict ly = p.ly.data(); double* __restrict lz = p.lz.data();
+  const double* __restrict fx = p.fx.data(); const double* __restrict fy = p.fy.data(); const double* __restrict fz = p.fz.data();
+  const double* __restrict tx = p.tx.data(); const double* __restrict ty = p.ty.data(); const double* __restrict tz = p.tz.data();
+  const double* __restrict inv_m = p.inv_mass.data();
   const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
   const double* __restrict iiz = p.inv_iz.data();
   const std::uint8_t* __restrict mobile = mobile_.data();
   double checksum = 0;  // NaN or infinity anywhere in the new positions shows here
-  // Branch-free so the loop vectorises: a particle that does not move (fixed, or carried by a
-  // rigid body) drifts and turns by h = 0, which leaves it exactly where it is.
 #pragma omp parallel for simd schedule(static) reduction(+ : checksum)
   for (std::size_t i = 0; i < n; ++i) {
-    const double hi = h * static_cast<double>(mobile[i]);  // mobile is 0 or 1
+    const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+    const double a = hk * on * inv_m[i];
+    vx[i] += a * fx[i];
+    vy[i] += a * fy[i];
+    vz[i] += a * fz[i];
+    // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
+    const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
+    const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
+    const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
+    const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
+    const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
+    const double hkr = hk * on;
+    double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
+    const double hi = hd * on;
     x[i] += hi * vx[i];
     y[i] += hi * vy[i];
     z[i] += hi * vz[i];
-    checksum += x[i] + y[i] + z[i] + lx[i] + ly[i] + lz[i];
-    double w = qw[i], a = qx[i], b = qy[i], c = qz[i], Lx = lx[i], Ly = ly[i], Lz = lz[i];
-    rotate_free_scalar(w, a, b, c, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
-    qw[i] = w; qx[i] = a; qy[i] = b; qz[i] = c;
+    checksum += x[i] + y[i] + z[i] + Lx + Ly + Lz;
+    double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
+    rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+    qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
     lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
   }
   for (auto& b : bodies) {
-    b.position += b.velocity * h;
+    b.velocity += b.force * (hk / b.mass);
+    b.angular_momentum += rotate(b.orientation.conj(), b.torque) * hk;
+    b.position += b.velocity * hd;
     const Vec3 invI{1.0 / b.inertia.x, 1.0 / b.inertia.y, 1.0 / b.inertia.z};
-    rotate_free(b.orientation, b.angular_momentum, invI, h);
+    rotate_free(b.orientation, b.angular_momentum, invI, hd);
     checksum += b.position.x + b.position.y + b.position.z;
   }
   state_finite_ = std::isfinite(checksum);
@@ -467,10 +490,8 @@ void Simulation::recompute() {
 void Simulation::step() {
   const double dt = c_.dt;
   PhaseClock clock(times_);
-  kick(0.5 * dt);                 // v(n+1/2), L(n+1/2)
-  clock.lap(PhaseTimes::kick);
-  drift(dt);                      // x(n+1), q(n+1); rigid bodies carry their particles
-  clock.lap(PhaseTimes::drift);
+  kick_drift(0.5 * dt, dt);       // v(n+1/2), L(n+1/2); x(n+1), q(n+1); rigid bodies carry their particles
+  clock.lap(PhaseTimes::kick_drift);
   update_damage();                // criteria from the last strains, eq 4.41-4.43, 4.55
   clock.lap(PhaseTimes::damage);
   const bool rebuild = neighbors.needs_rebuild(particles);

@@ -53,9 +53,9 @@ struct SimulationCounters {
 // Wall time spent in each part of the time step (seconds, summed over steps): the profile that
 // `weft bench` prints. Costs two clock reads per part per step.
 struct PhaseTimes {
-  enum Phase { kick, drift, damage, neighbor_check, neighbor_build, shape, overlaps_pressures, bars, contacts,
+  enum Phase { kick_drift, kick, damage, neighbor_check, neighbor_build, shape, overlaps_pressures, bars, contacts,
                bodies, friction_heat, heat, time_step, count };
-  static constexpr const char* names[count] = {"kick", "drift", "damage", "neighbor_check", "neighbor_build",
+  static constexpr const char* names[count] = {"kick_drift", "kick", "damage", "neighbor_check", "neighbor_build",
                                                "shape", "overlaps_pressures", "bars", "contacts",
                                                "bodies", "friction_heat", "heat", "time_step"};
   double seconds[count] = {};
@@ -139,7 +139,7 @@ class Simulation {
   void sort_particles_spatially();
   void update_damage();
   void kick(double h);
-  void drift(double h);
+  void kick_drift(double hk, double hd);
   void sync_bodies();
   double stable_dt() const;
 

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Runs weft's benchmark workload and the LAMMPS peer workload (bench/lammps_sheet.in: a bonded
+# granular sheet of 164,025 spheres with harmonic bonds, Hooke contact with friction and a rigid
+# projectile, on 2 MPI ranks) on this machine, one after the other, and prints both in ns per
+# particle-step and their ratio. Installs LAMMPS from Debian if it is missing (never run by CI).
+#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300]
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(dirname "$here")"
+threads="${1:-2}"
+steps="${2:-300}"
+weft="${WEFT:-$root/build/weft}"
+if ! command -v lmp > /dev/null; then
+  echo "installing LAMMPS and Open MPI from Debian" >&2
+  apt-get install -y --no-install-recommends lammps openmpi-bin > /dev/null
+fi
+[ -x "$weft" ] || { echo "build weft first (bash scripts/setup.sh)" >&2; exit 2; }
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+# LAMMPS: the second run's loop time, "Loop time of T on P procs for N steps with M atoms".
+(cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$threads" lmp -in "$here/lammps_sheet.in" \
+   -var steps "$steps" -log lammps.log > lammps.out 2>&1) || { tail -20 "$work/lammps.out"; exit 1; }
+line="$(grep 'Loop time of' "$work/lammps.log" | tail -1)"
+lmp_ns="$(echo "$line" | awk '{print $4 * 1e9 / ($9 * $12)}')"
+lmp_atoms="$(echo "$line" | awk '{print $12}')"
+
+weft_json="$(OMP_WAIT_POLICY=passive "$weft" bench --threads "$threads" --steps "$steps" --json)"
+weft_ns="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["ns_per_particle_step"])')"
+weft_n="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["particles"])')"
+
+echo "LAMMPS ($(lmp -h | grep -m1 "^Large-scale" | sed "s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //")) on $threads MPI ranks: $line"
+printf 'lammps: %d atoms, %.1f ns per particle-step\n' "$lmp_atoms" "$lmp_ns"
+printf 'weft:   %d particles, %.1f ns per particle-step (%d threads)\n' "$weft_n" "$weft_ns" "$threads"
+python3 -c "print(f'ratio weft / lammps: {$weft_ns / $lmp_ns:.2f}')"
