@@ -35,27 +35,29 @@ void ForceScratch::resize_slots(std::size_t n) {
   pair.assign(n, PairSlot{});
 }
 
+void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s) {
+  const Mat3 R = rotation_matrix(p.orientation(i));
+  const double ia = 1.0 / (p.ax[i] * p.ax[i]), ib = 1.0 / (p.ay[i] * p.ay[i]), ic = 1.0 / (p.az[i] * p.az[i]);
+  // A = R diag(ia, ib, ic) R^T
+  auto A = [&](int r, int c) { return R.m[r][0] * ia * R.m[c][0] + R.m[r][1] * ib * R.m[c][1] + R.m[r][2] * ic * R.m[c][2]; };
+  s.a00[i] = A(0, 0); s.a01[i] = A(0, 1); s.a02[i] = A(0, 2);
+  s.a11[i] = A(1, 1); s.a12[i] = A(1, 2); s.a22[i] = A(2, 2);
+  if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
+    const Vec3 w = R * Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]};
+    s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
+    const double jx = p.inv_ix[i], jy = p.inv_iy[i], jz = p.inv_iz[i];
+    auto J = [&](int r, int c) { return R.m[r][0] * jx * R.m[c][0] + R.m[r][1] * jy * R.m[c][1] + R.m[r][2] * jz * R.m[c][2]; };
+    s.j00[i] = J(0, 0); s.j01[i] = J(0, 1); s.j02[i] = J(0, 2);
+    s.j11[i] = J(1, 1); s.j12[i] = J(1, 2); s.j22[i] = J(2, 2);
+  } else if (p.fixed[i]) {
+    s.wx[i] = s.wy[i] = s.wz[i] = 0;
+  }
+}
+
 void update_shape_matrices(const ParticleState& p, ForceScratch& s) {
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const Mat3 R = rotation_matrix(p.orientation(i));
-    const double ia = 1.0 / (p.ax[i] * p.ax[i]), ib = 1.0 / (p.ay[i] * p.ay[i]), ic = 1.0 / (p.az[i] * p.az[i]);
-    // A = R diag(ia, ib, ic) R^T
-    auto A = [&](int r, int c) { return R.m[r][0] * ia * R.m[c][0] + R.m[r][1] * ib * R.m[c][1] + R.m[r][2] * ic * R.m[c][2]; };
-    s.a00[i] = A(0, 0); s.a01[i] = A(0, 1); s.a02[i] = A(0, 2);
-    s.a11[i] = A(1, 1); s.a12[i] = A(1, 2); s.a22[i] = A(2, 2);
-    if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
-      const Vec3 w = R * Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]};
-      s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
-      const double jx = p.inv_ix[i], jy = p.inv_iy[i], jz = p.inv_iz[i];
-      auto J = [&](int r, int c) { return R.m[r][0] * jx * R.m[c][0] + R.m[r][1] * jy * R.m[c][1] + R.m[r][2] * jz * R.m[c][2]; };
-      s.j00[i] = J(0, 0); s.j01[i] = J(0, 1); s.j02[i] = J(0, 2);
-      s.j11[i] = J(1, 1); s.j12[i] = J(1, 2); s.j22[i] = J(2, 2);
-    } else if (p.fixed[i]) {
-      s.wx[i] = s.wy[i] = s.wz[i] = 0;
-    }
-  }
+  for (std::size_t i = 0; i < n; ++i) update_shape(p, i, s);
 }
 
 namespace {

@@ -66,6 +66,8 @@ struct ContactLaw {
 // (R (L_body * inv_I)), once per step. Rigid bodies' particles get their body's angular velocity
 // from the caller (Simulation::compute_forces); fixed particles have none.
 void update_shape_matrices(const ParticleState& p, ForceScratch& s);
+// The same for one particle (the integrator calls it right after moving the particle).
+void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s);
 // Pass 1: overlaps of every listed pair, and each particle's current volume (model.md):
 //   V_i = V_free_i - share * sum_j O_ij.
 // With materials given, each particle's compression work, pressure and bulk stiffness follow at

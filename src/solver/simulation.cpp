@@ -343,7 +343,7 @@ void Simulation::update_damage() {
 
 // ---------------------------------------------------------------------------------------------
 // Integrator: velocity Verlet for translation, split free-rotor for rotation.
-void Simulation::kick(double h) {
+double Simulation::kick(double h) {
   auto& p = particles;
   const std::size_t n = p.size();
   // Raw restrict pointers: stores to one array cannot alias another, so the compiler keeps the
@@ -357,10 +357,17 @@ void Simulation::kick(double h) {
   const double* __restrict inv_m = p.inv_mass.data();
   const std::uint8_t* __restrict mobile = mobile_.data();
   const double* __restrict m = p.mass.data();
-  double ke = 0;
-#pragma omp parallel for schedule(static) reduction(+ : ke)
+  const double* __restrict stiff = p.stiffness.data(); const double* __restrict rstiff = p.rot_stiffness.data();
+  const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
+  const double* __restrict iiz = p.inv_iz.data();
+  double ke = 0, wmax2 = 0;
+#pragma omp parallel for schedule(static) reduction(+ : ke) reduction(max : wmax2)
   for (std::size_t i = 0; i < n; ++i) {
     if (!mobile[i]) continue;
+    // the stable step's omega^2 = 2 k / m (stable_dt), while the particle is at hand
+    const double wt = 2.0 * stiff[i] * inv_m[i];
+    const double wr = 2.0 * rstiff[i] * std::max({iix[i], iiy[i], iiz[i]});
+    wmax2 = std::max(wmax2, std::max(wt, wr));
     const double a = h * inv_m[i];
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
@@ -378,6 +385,7 @@ void Simulation::kick(double h) {
     ke += 2.0 * b.kinetic_translational();
   }
   translational_kinetic_ = 0.5 * ke;
+  return wmax2;
 }
 
 // The first half kick and the drift, fused in one pass over the particles (velocity Verlet's
@@ -399,31 +407,43 @@ void Simulation::kick_drift(double hk, double hd) {
   const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
   const double* __restrict iiz = p.inv_iz.data();
   const std::uint8_t* __restrict mobile = mobile_.data();
+  const std::int32_t* __restrict body = p.body.data();
   double checksum = 0;  // NaN or infinity anywhere in the new positions shows here
-#pragma omp parallel for simd schedule(static) reduction(+ : checksum)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-    const double a = hk * on * inv_m[i];
-    vx[i] += a * fx[i];
-    vy[i] += a * fy[i];
-    vz[i] += a * fz[i];
-    // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
-    const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
-    const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-    const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
-    const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
-    const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
-    const double hkr = hk * on;
-    double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
-    const double hi = hd * on;
-    x[i] += hi * vx[i];
-    y[i] += hi * vy[i];
-    z[i] += hi * vz[i];
-    checksum += x[i] + y[i] + z[i] + Lx + Ly + Lz;
-    double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
-    rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
-    qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
-    lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+  // In chunks: the vectorised kick and drift of a chunk, then its shape matrices while the chunk is
+  // still in cache (the shape pass of step 4, ARCHITECTURE.md; body particles after sync_bodies).
+  constexpr std::size_t kChunk = 512;
+#pragma omp parallel for schedule(static) reduction(+ : checksum)
+  for (std::size_t c0 = 0; c0 < n; c0 += kChunk) {
+    const std::size_t c1 = std::min(n, c0 + kChunk);
+    double sum = 0;
+#pragma omp simd reduction(+ : sum)
+    for (std::size_t i = c0; i < c1; ++i) {
+      const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+      const double a = hk * on * inv_m[i];
+      vx[i] += a * fx[i];
+      vy[i] += a * fy[i];
+      vz[i] += a * fz[i];
+      // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
+      const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
+      const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
+      const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
+      const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
+      const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
+      const double hkr = hk * on;
+      double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
+      const double hi = hd * on;
+      x[i] += hi * vx[i];
+      y[i] += hi * vy[i];
+      z[i] += hi * vz[i];
+      sum += x[i] + y[i] + z[i] + Lx + Ly + Lz;
+      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
+      rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+      qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
+      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+    }
+    checksum += sum;
+    for (std::size_t i = c0; i < c1; ++i)
+      if (body[i] < 0) update_shape(p, i, scratch);
   }
   for (auto& b : bodies) {
     b.velocity += b.force * (hk / b.mass);
@@ -435,6 +455,10 @@ void Simulation::kick_drift(double hk, double hd) {
   }
   state_finite_ = std::isfinite(checksum);
   sync_bodies();
+  for (const auto& b : bodies) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = b.first; i < b.first + b.count; ++i) update_shape(p, i, scratch);
+  }
 }
 
 void Simulation::sync_bodies() {
@@ -466,6 +490,10 @@ double Simulation::stable_dt() const {
     const double wr = 2.0 * p.rot_stiffness[i] * std::max({p.inv_ix[i], p.inv_iy[i], p.inv_iz[i]});
     wmax2 = std::max(wmax2, std::max(wt, wr));
   }
+  return step_from_omega2(wmax2);
+}
+
+double Simulation::step_from_omega2(double wmax2) const {
   if (!(wmax2 > 0)) return 1e-3;
   return params.time_step_safety * 2.0 / std::sqrt(wmax2);
 }
@@ -490,8 +518,8 @@ void Simulation::recompute() {
 void Simulation::step() {
   const double dt = c_.dt;
   PhaseClock clock(times_);
-  kick_drift(0.5 * dt, dt);       // v(n+1/2), L(n+1/2); x(n+1), q(n+1); rigid bodies carry their particles
-  clock.lap(PhaseTimes::kick_drift);
+  kick_drift(0.5 * dt, dt);       // v(n+1/2), L(n+1/2); x(n+1), q(n+1); shape matrices; rigid bodies carry their particles
+  clock.lap(PhaseTimes::kick_drift_shape);
   update_damage();                // criteria from the last strains, eq 4.41-4.43, 4.55
   clock.lap(PhaseTimes::damage);
   const bool rebuild = neighbors.needs_rebuild(particles);
@@ -500,18 +528,15 @@ void Simulation::step() {
     rebuild_neighbors();
     clock.lap(PhaseTimes::neighbor_build);
   }
-  update_shape_matrices(particles, scratch);
-  clock.lap(PhaseTimes::shape);
   compute_overlaps(particles, neighbors, params.contact, scratch, &materials);  // volumes; dU = -P dV, P = EOS
   clock.lap(PhaseTimes::overlaps_pressures);
   compute_forces(&clock);         // bars, contact, heat
-  kick(0.5 * dt);                 // v(n+1)
-  clock.lap(PhaseTimes::kick);
+  const double omega2 = kick(0.5 * dt);  // v(n+1), and the largest omega^2 for the next step
+  clock.lap(PhaseTimes::kick_time_step);
   c_.time += dt;
   ++c_.steps;
   if (c_.fixed_dt > 0) return;
-  const double next = stable_dt();
-  clock.lap(PhaseTimes::time_step);
+  const double next = step_from_omega2(omega2);
   if (!(next > 0) || !std::isfinite(next))
     throw RunFailure(fmt::format("time step collapsed at t = {:.4f} us (estimate {})", c_.time, next));
   c_.dt = std::min(next, c_.dt * params.max_dt_growth);

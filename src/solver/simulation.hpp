@@ -53,11 +53,11 @@ struct SimulationCounters {
 // Wall time spent in each part of the time step (seconds, summed over steps): the profile that
 // `weft bench` prints. Costs two clock reads per part per step.
 struct PhaseTimes {
-  enum Phase { kick_drift, kick, damage, neighbor_check, neighbor_build, shape, overlaps_pressures, bars, contacts,
-               bodies, friction_heat, heat, time_step, count };
-  static constexpr const char* names[count] = {"kick_drift", "kick", "damage", "neighbor_check", "neighbor_build",
-                                               "shape", "overlaps_pressures", "bars", "contacts",
-                                               "bodies", "friction_heat", "heat", "time_step"};
+  enum Phase { kick_drift_shape, damage, neighbor_check, neighbor_build, overlaps_pressures, bars, contacts,
+               bodies, friction_heat, heat, kick_time_step, count };
+  static constexpr const char* names[count] = {"kick_drift_shape", "damage", "neighbor_check", "neighbor_build",
+                                               "overlaps_pressures", "bars", "contacts", "bodies",
+                                               "friction_heat", "heat", "kick_time_step"};
   double seconds[count] = {};
 };
 
@@ -138,7 +138,8 @@ class Simulation {
   void rebuild_neighbors();  // build the list (skins from the current speeds and dt) and size the slot scratch
   void sort_particles_spatially();
   void update_damage();
-  void kick(double h);
+  double kick(double h);  // returns the largest omega^2 (stable_dt) over the particles it kicks
+  double step_from_omega2(double wmax2) const;
   void kick_drift(double hk, double hd);
   void sync_bodies();
   double stable_dt() const;
