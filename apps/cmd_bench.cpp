@@ -37,7 +37,7 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
   for (int k = 0; k < steps; ++k) sim.step();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::size_t overlapping = 0;
-  for (std::size_t k = 0; k < sim.scratch.ov.size(); ++k) overlapping += sim.scratch.ov[k] > 0 ? 1 : 0;
+  for (std::size_t k = 0; k < sim.scratch.slots(); ++k) overlapping += sim.scratch.overlap(k) > 0 ? 1 : 0;
   const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
   const std::string workload = fmt::format(
       "style706, {} layer(s), {}x{} cm clamped on two edges, fsp_22 (chisel FSP) at 300 m/s in contact, full physics",

@@ -124,8 +124,8 @@ struct Slider {
 TEST(ContactFriction, BlockStopsWhereTheClosedFormSays) {
   Slider s;
   s.build(false);
-  ASSERT_GT(s.sim.scratch.ov[s.sim.neighbors.slot(1, 0)], 0);
-  const double A = s.sim.scratch.pair[s.sim.neighbors.slot(1, 0)].area;
+  ASSERT_GT(s.sim.scratch.overlap(s.sim.neighbors.slot(1, 0)), 0);
+  const double A = s.sim.scratch.record(s.sim.neighbors.slot(1, 0))->area;
   const double F = s.tau0 * A;                                   // eq 5.30, constant
   const double expected = s.m * s.v0 * s.v0 / (2.0 * F);         // v0^2 m / (2 F)
   const double T = s.m * s.v0 / F;                               // stopping time

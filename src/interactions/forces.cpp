@@ -1,6 +1,9 @@
 #include "interactions/forces.hpp"
 
 #include <cmath>
+#include <stdexcept>
+
+#include <omp.h>
 
 #include "core/units.hpp"
 #include "interactions/ellipsoid_overlap.hpp"
@@ -21,9 +24,10 @@ std::size_t ForceScratch::bytes() const {
                         &heat_damage, &heat_viscous, &heat_friction, &heat_conduction, &wx, &wy, &wz, &inv_rot,
                         &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22,
                         &bar_k, &bar_rk, &bar_fx, &bar_fy, &bar_fz, &bar_tx, &bar_ty, &bar_tz, &bar_strain,
-                        &bar_heat, &ov})
+                        &bar_heat})
     b += v->capacity() * sizeof(double);
-  return b + contacts.capacity() * sizeof(std::int32_t) + pair.capacity() * sizeof(PairSlot);
+  for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
+  return b + contacts.capacity() * sizeof(std::int32_t) + slot_record.capacity() * sizeof(std::uint32_t);
 }
 
 void ForceScratch::resize_bars(std::size_t n) {
@@ -31,8 +35,7 @@ void ForceScratch::resize_bars(std::size_t n) {
 }
 
 void ForceScratch::resize_slots(std::size_t n) {
-  ov.assign(n, 0.0);
-  pair.assign(n, PairSlot{});
+  slot_record.assign(n, kNoRecord);
 }
 
 void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s) {
@@ -86,7 +89,8 @@ inline ContactPoint contact_point(const ParticleState& p, const ForceScratch& s,
   const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - Vec3{p.x[i], p.y[i], p.z[i]};
   c.dist = std::sqrt(dot(d, d));
   c.n = d / c.dist;
-  const double ri = s.pair[slot].rdi, rj = s.pair[slot].rdj, d2 = c.dist * c.dist;
+  const ForceScratch::PairRecord& rec = *s.record(slot);
+  const double ri = rec.rdi, rj = rec.rdj, d2 = c.dist * c.dist;
   const double lev_i = (d2 + ri * ri - rj * rj) / (2.0 * c.dist);
   const double lev_j = (d2 + rj * rj - ri * ri) / (2.0 * c.dist);
   c.rci = c.n * lev_i;
@@ -129,42 +133,59 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
 void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
                       const std::vector<Material>* materials) {
   const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t* row = nl.row(i);
-    const int cnt = nl.count(i);
-    double osum = 0;
-    std::int32_t touching = 0;
-    for (int k = 0; k < cnt; ++k) {
-      const std::size_t slot = nl.slot(i, k);
-      const std::int32_t j = row[k];
-      const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-      const double dist2 = dot(d, d);
-      const double reach = s.reach[i] + s.reach[j];
-      s.ov[slot] = 0;
-      if (dist2 >= reach * reach || dist2 <= 0) continue;
-      const double dist = std::sqrt(dist2);
-      const Vec3 nrm = d / dist;
-      const DirectionalRadius ri = dir_radius(s, i, nrm, dist);
-      const DirectionalRadius rj = dir_radius(s, j, nrm, dist);
-      if (ri.r + rj.r <= dist) continue;
-      const PairOverlap po = pair_overlap(d, dist, ri, rj);
-      s.ov[slot] = po.volume;
-      ForceScratch::PairSlot& ps = s.pair[slot];
-      ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
-      ps.ttx = po.grad_theta_i.x; ps.tty = po.grad_theta_i.y; ps.ttz = po.grad_theta_i.z;
-      ps.area = po.area;
-      ps.reff = po.r_eff;
-      ps.rdi = ri.r;
-      ps.rdj = rj.r;
-      ps.fric = 0;
-      touching += po.area > 0 ? 1 : 0;
-      osum += po.volume;
+  const int nthreads = omp_get_max_threads();
+  if (static_cast<int>(s.arenas.size()) < nthreads) s.arenas.resize(nthreads);
+  if (nthreads > (1 << (32 - ForceScratch::kArenaBits)) - 1)
+    throw std::runtime_error("contact records: more threads than the record index can name");
+  bool full = false;
+#pragma omp parallel reduction(|| : full)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
+    std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
+    std::uint32_t used = 0;
+    const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const std::int32_t* row = nl.row(i);
+      const int cnt = nl.count(i);
+      double osum = 0;
+      std::int32_t touching = 0;
+      for (int k = 0; k < cnt; ++k) {
+        const std::size_t slot = nl.slot(i, k);
+        const std::int32_t j = row[k];
+        const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+        const double dist2 = dot(d, d);
+        const double reach = s.reach[i] + s.reach[j];
+        s.slot_record[slot] = ForceScratch::kNoRecord;
+        if (dist2 >= reach * reach || dist2 <= 0) continue;
+        const double dist = std::sqrt(dist2);
+        const Vec3 nrm = d / dist;
+        const DirectionalRadius ri = dir_radius(s, i, nrm, dist);
+        const DirectionalRadius rj = dir_radius(s, j, nrm, dist);
+        if (ri.r + rj.r <= dist) continue;
+        const PairOverlap po = pair_overlap(d, dist, ri, rj);
+        if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
+        // grows rarely (kept between steps)
+        if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
+        s.slot_record[slot] = tag | used;
+        ForceScratch::PairRecord& ps = arena[used++];
+        ps.ov = po.volume;
+        ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
+        ps.ttx = po.grad_theta_i.x; ps.tty = po.grad_theta_i.y; ps.ttz = po.grad_theta_i.z;
+        ps.area = po.area;
+        ps.reff = po.r_eff;
+        ps.rdi = ri.r;
+        ps.rdj = rj.r;
+        ps.fric = 0;
+        touching += po.area > 0 ? 1 : 0;
+        osum += po.volume;
+      }
+      s.contacts[i] = touching;
+      p.vol[i] = p.vol_free[i] - law.overlap_share * osum;
+      if (materials) compression_update(p, i, (*materials)[p.material[i]].eos, s);
     }
-    s.contacts[i] = touching;
-    p.vol[i] = p.vol_free[i] - law.overlap_share * osum;
-    if (materials) compression_update(p, i, (*materials)[p.material[i]].eos, s);
   }
+  if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
 }
 
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
@@ -199,9 +220,9 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
     double stiff = 0, heat = 0, conducted = 0;
     for (int k = 0; k < cnt; ++k) {
       const std::size_t slot = nl.slot(i, k);
-      const double ov = s.ov[slot];
-      if (ov <= 0) continue;
-      ForceScratch::PairSlot& ps = s.pair[slot];
+      ForceScratch::PairRecord* rec = s.record(slot);
+      if (!rec || rec->ov <= 0) continue;
+      ForceScratch::PairRecord& ps = *rec;
       ps.fric = 0;
       const std::int32_t j = row[k];
       const double peff = w * (p.pressure[i] + p.pressure[j]);
@@ -285,7 +306,8 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
     double heat = 0;
     for (int k = 0; k < cnt; ++k) {
       const std::size_t slot = nl.slot(i, k);
-      if (s.ov[slot] <= 0 || !(s.pair[slot].fric > 0)) continue;
+      const ForceScratch::PairRecord* rec = s.record(slot);
+      if (!rec || rec->ov <= 0 || !(rec->fric > 0)) continue;
       const std::int32_t j = row[k];
       const ContactPoint cp = contact_point(p, s, i, j, slot);
       // the force's direction: against the slip it was evaluated at
@@ -294,7 +316,7 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
       if (!(vt_norm > 0)) continue;
       // the slip it works against: the mean over the coming step
       const Vec3 gbar = contact_slip(cp, vbi, wbi, Vec3{s.vbx[j], s.vby[j], s.vbz[j]}, Vec3{s.wbx[j], s.wby[j], s.wbz[j]});
-      const double D = s.pair[slot].fric * dot(vt, gbar) / vt_norm * dt;  // -f . gbar dt
+      const double D = rec->fric * dot(vt, gbar) / vt_norm * dt;  // -f . gbar dt
       heat += (p.fixed[j] ? 1.0 : 0.5) * D;
     }
     s.heat_friction[i] = heat;

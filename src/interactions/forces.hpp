@@ -34,20 +34,38 @@ struct ForceScratch {
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
   std::vector<double> vbx, vby, vbz, wbx, wby, wbz;   // mean velocities over the coming step (friction heat)
-  // Per neighbour-list slot: the overlap volume (0: the pair does not touch), and for touching
-  // pairs the rest of what pass 1 found, together in one record (read together by pass 2).
-  struct PairSlot {
+  // Touching pairs: what pass 1 found, one record per touching slot, read together by pass 2.
+  // Only about a third of the listed pairs touch, so the records live in per-thread arenas
+  // (each thread appends those of its particles, which stay contiguous) and each slot holds the
+  // index of its record, or kNoRecord.
+  struct PairRecord {
+    double ov;             // overlap volume
     double gx, gy, gz;     // dO/dc_j
     double ttx, tty, ttz;  // dO/dtheta_i
     double area, reff;     // contact (lens) area and its radius
     double rdi, rdj;       // directional radii of the row's particle and of j
     double fric;           // magnitude of the pair's friction force (0: none)
   };
-  std::vector<double> ov;
-  std::vector<PairSlot> pair;
+  static constexpr std::uint32_t kNoRecord = 0xffffffffu;
+  static constexpr int kArenaBits = 24;  // record index within its thread's arena
+  std::vector<std::uint32_t> slot_record;
+  std::vector<std::vector<PairRecord>> arenas;
+  const PairRecord* record(std::size_t slot) const {
+    const std::uint32_t r = slot_record[slot];
+    return r == kNoRecord ? nullptr : &arenas[r >> kArenaBits][r & ((1u << kArenaBits) - 1)];
+  }
+  PairRecord* record(std::size_t slot) {
+    const std::uint32_t r = slot_record[slot];
+    return r == kNoRecord ? nullptr : &arenas[r >> kArenaBits][r & ((1u << kArenaBits) - 1)];
+  }
+  double overlap(std::size_t slot) const {  // 0 where the pair does not touch
+    const PairRecord* r = record(slot);
+    return r ? r->ov : 0.0;
+  }
   void resize_particles(std::size_t n);
   std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);
+  std::size_t slots() const { return slot_record.size(); }
   void resize_bars(std::size_t n);
 };
 

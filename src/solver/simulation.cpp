@@ -501,7 +501,7 @@ double Simulation::step_from_omega2(double wmax2) const {
 void Simulation::rebuild_neighbors() {
   neighbors.horizon = params.skin_speed_steps * c_.dt;
   neighbors.build(particles, bonds, scratch.reach);
-  if (scratch.ov.size() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
+  if (scratch.slots() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
 }
 
 void Simulation::after_restore() { rebuild_neighbors(); }
