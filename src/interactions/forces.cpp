@@ -1,5 +1,6 @@
 #include "interactions/forces.hpp"
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -11,27 +12,36 @@
 
 namespace weft {
 
+namespace {
+// Every per-particle and per-bar double array of the scratch, in one place for sizing and for the
+// memory count (S is ForceScratch or const ForceScratch).
+template <class S>
+auto particle_arrays(S& s) {
+  return std::array{&s.a00, &s.a01, &s.a02, &s.a11, &s.a12, &s.a22, &s.reach, &s.inertial_mass,
+                    &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_friction, &s.heat_conduction,
+                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.vbx, &s.vby, &s.vbz, &s.wbx, &s.wby,
+                    &s.wbz, &s.j00, &s.j01, &s.j02, &s.j11, &s.j12, &s.j22, &s.bar_k, &s.bar_rk};
+}
+template <class S>
+auto bar_arrays(S& s) {
+  return std::array{&s.bar_fx, &s.bar_fy, &s.bar_fz, &s.bar_tx, &s.bar_ty, &s.bar_tz, &s.bar_strain, &s.bar_heat};
+}
+}  // namespace
+
 void ForceScratch::resize_particles(std::size_t n) {
-  for (auto* v : {&a00, &a01, &a02, &a11, &a12, &a22, &reach, &inertial_mass, &damage_increment,
-                  &heat_damage, &heat_viscous, &heat_friction, &heat_conduction, &wx, &wy, &wz, &inv_rot,
-                  &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22, &bar_k, &bar_rk})
-    v->assign(n, 0.0);
+  for (auto* v : particle_arrays(*this)) v->assign(n, 0.0);
   contacts.assign(n, 0);
 }
 std::size_t ForceScratch::bytes() const {
   std::size_t b = 0;
-  for (const auto* v : {&a00, &a01, &a02, &a11, &a12, &a22, &reach, &inertial_mass, &damage_increment,
-                        &heat_damage, &heat_viscous, &heat_friction, &heat_conduction, &wx, &wy, &wz, &inv_rot,
-                        &eos_stiffness, &vbx, &vby, &vbz, &wbx, &wby, &wbz, &j00, &j01, &j02, &j11, &j12, &j22,
-                        &bar_k, &bar_rk, &bar_fx, &bar_fy, &bar_fz, &bar_tx, &bar_ty, &bar_tz, &bar_strain,
-                        &bar_heat})
-    b += v->capacity() * sizeof(double);
+  for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
+  for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
   return b + contacts.capacity() * sizeof(std::int32_t) + slot_record.capacity() * sizeof(std::uint32_t);
 }
 
 void ForceScratch::resize_bars(std::size_t n) {
-  for (auto* v : {&bar_fx, &bar_fy, &bar_fz, &bar_tx, &bar_ty, &bar_tz, &bar_strain, &bar_heat}) v->assign(n, 0.0);
+  for (auto* v : bar_arrays(*this)) v->assign(n, 0.0);
 }
 
 void ForceScratch::resize_slots(std::size_t n) {
@@ -105,6 +115,13 @@ inline Vec3 contact_slip(const ContactPoint& c, const Vec3& vi, const Vec3& wi, 
 }
 }  // namespace
 
+namespace {
+// Bulk stiffness -dP/dV = dP/dmu V_ref / V^2 of particle i at specific internal energy u.
+inline double bulk_stiffness(const ParticleState& p, std::size_t i, const EquationOfState& eos, double mu, double u) {
+  return eos.stiffness(mu, u) * p.vol_ref[i] / (p.vol[i] * p.vol[i]);
+}
+}  // namespace
+
 void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
   const double dV = p.vol[i] - p.vol_prev[i];
   const double mu = p.vol_ref[i] / p.vol[i] - 1.0;
@@ -116,17 +133,15 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
   p.internal_energy[i] = U;
   p.pressure[i] = eos.clipped_pressure(mu, U * inv_m);
   p.vol_prev[i] = p.vol[i];
-  // dP/dmu V_ref / V^2 (= -dP/dV)
-  s.eos_stiffness[i] = eos.stiffness(mu, U * inv_m) * p.vol_ref[i] / (p.vol[i] * p.vol[i]);
+  s.eos_stiffness[i] = bulk_stiffness(p, i, eos, mu, U * inv_m);
 }
 
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s) {
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double mui = p.vol_ref[i] / p.vol[i] - 1.0;
-    s.eos_stiffness[i] = materials[p.material[i]].eos.stiffness(mui, p.internal_energy[i] / p.mass[i]) *
-                         p.vol_ref[i] / (p.vol[i] * p.vol[i]);
+    const double mu = p.vol_ref[i] / p.vol[i] - 1.0;
+    s.eos_stiffness[i] = bulk_stiffness(p, i, materials[p.material[i]].eos, mu, p.internal_energy[i] / p.mass[i]);
   }
 }
 

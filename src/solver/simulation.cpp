@@ -64,6 +64,12 @@ void rotate_free(Quat& q, Vec3& L, const Vec3& invI, double h) {
   rotate_free_scalar(q.w, q.x, q.y, q.z, L.x, L.y, L.z, invI.x, invI.y, invI.z, h);
 }
 
+// omega^2 = 2 k / m of one particle, translational and rotational (Gershgorin bound for a particle
+// and its springs; the larger of the two), for the stable time step.
+inline double stable_omega2(double k, double k_rot, double inv_m, double iix, double iiy, double iiz) {
+  return std::max(2.0 * k * inv_m, 2.0 * k_rot * std::max({iix, iiy, iiz}));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Set-up from a scenario.
 Simulation::Simulation(const Scenario& s) {
@@ -364,10 +370,8 @@ double Simulation::kick(double h) {
 #pragma omp parallel for schedule(static) reduction(+ : ke) reduction(max : wmax2)
   for (std::size_t i = 0; i < n; ++i) {
     if (!mobile[i]) continue;
-    // the stable step's omega^2 = 2 k / m (stable_dt), while the particle is at hand
-    const double wt = 2.0 * stiff[i] * inv_m[i];
-    const double wr = 2.0 * rstiff[i] * std::max({iix[i], iiy[i], iiz[i]});
-    wmax2 = std::max(wmax2, std::max(wt, wr));
+    // the stable step's omega^2 (stable_dt), while the particle is at hand
+    wmax2 = std::max(wmax2, stable_omega2(stiff[i], rstiff[i], inv_m[i], iix[i], iiy[i], iiz[i]));
     const double a = h * inv_m[i];
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
@@ -486,9 +490,8 @@ double Simulation::stable_dt() const {
 #pragma omp parallel for schedule(static) reduction(max : wmax2)
   for (std::size_t i = 0; i < n; ++i) {
     if (!mobile_[i]) continue;
-    const double wt = 2.0 * p.stiffness[i] * p.inv_mass[i];
-    const double wr = 2.0 * p.rot_stiffness[i] * std::max({p.inv_ix[i], p.inv_iy[i], p.inv_iz[i]});
-    wmax2 = std::max(wmax2, std::max(wt, wr));
+    wmax2 = std::max(wmax2, stable_omega2(p.stiffness[i], p.rot_stiffness[i], p.inv_mass[i], p.inv_ix[i],
+                                          p.inv_iy[i], p.inv_iz[i]));
   }
   return step_from_omega2(wmax2);
 }
