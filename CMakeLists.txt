@@ -49,6 +49,7 @@ if(WEFT_BUILD_TESTS)
   file(GLOB_RECURSE WEFT_TESTS CONFIGURE_DEPENDS tests/*.cpp)
   add_executable(weft_tests ${WEFT_TESTS})
   target_link_libraries(weft_tests PRIVATE weft_core GTest::gtest GTest::gtest_main)
+  target_include_directories(weft_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)  # tests/support
   # tests of `weft sweep` run the real executable as child processes
   add_dependencies(weft_tests weft)
   target_compile_definitions(weft_tests PRIVATE WEFT_EXE="$<TARGET_FILE:weft>")

@@ -4,6 +4,7 @@
 #include "core/units.hpp"
 #include "io/scenario.hpp"
 #include "solver/run.hpp"
+#include "support/test_patch.hpp"
 
 using namespace weft;
 
@@ -12,16 +13,7 @@ namespace {
 // small enough for a test, and its outcomes are not in doubt (at 30 m/s the yarns' strain energy
 // capacity far exceeds the 0.045 J of the projectile; at 600 m/s failure is immediate).
 Scenario small_patch(double v_m_s, double end_us) {
-  Scenario s = Scenario::from_string(R"(
-name = "test_patch"
-[target]
-width_cm = 1.0
-span_cm = 1.0
-[projectile]
-preset = "fsp_22"
-shape = "flat_cylinder"
-mass_g = 0.1
-diameter_cm = 0.3
+  Scenario s = Scenario::from_string(test::test_patch_toml("test_patch") + R"(shape = "flat_cylinder"
 [output]
 history_interval_us = 1.0
 )", "test_patch.toml", {"projectile.velocity_m_s=" + std::to_string(v_m_s), "run.end_time_us=" + std::to_string(end_us)});

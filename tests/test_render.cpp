@@ -13,6 +13,7 @@
 #include "io/render.hpp"
 #include "io/scenario.hpp"
 #include "solver/run.hpp"
+#include "support/test_patch.hpp"
 
 using namespace weft;
 namespace fs = std::filesystem;
@@ -50,16 +51,7 @@ class Render : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = (fs::temp_directory_path() / ("weft_render_" + std::to_string(getpid()))).string();
     fs::remove_all(dir_);
-    const Scenario s = Scenario::from_string(R"(
-name = "render_patch"
-[target]
-width_cm = 1.0
-span_cm = 1.0
-[projectile]
-preset = "fsp_22"
-mass_g = 0.1
-diameter_cm = 0.3
-velocity_m_s = 600
+    const Scenario s = Scenario::from_string(test::test_patch_toml("render_patch") + R"(velocity_m_s = 600
 [run]
 end_time_us = 1.0
 [output]

@@ -17,6 +17,7 @@
 #include "materials/tension_bar.hpp"
 #include "solver/run.hpp"
 #include "solver/simulation.hpp"
+#include "support/test_patch.hpp"
 
 using namespace weft;
 namespace fs = std::filesystem;
@@ -25,17 +26,7 @@ namespace {
 
 // A 1 cm x 1 cm patch struck at 600 m/s (failure within the first microseconds).
 Scenario tiny_impact(double end_us, double snapshot_us) {
-  return Scenario::from_string(R"(
-name = "vtk_patch"
-[target]
-width_cm = 1.0
-span_cm = 1.0
-[projectile]
-preset = "fsp_22"
-mass_g = 0.1
-diameter_cm = 0.3
-velocity_m_s = 600
-)", "vtk_patch.toml", {"run.end_time_us=" + std::to_string(end_us), "output.snapshot_interval_us=" + std::to_string(snapshot_us)});
+  return Scenario::from_string(test::test_patch_toml("vtk_patch") + "velocity_m_s = 600\n", "vtk_patch.toml", {"run.end_time_us=" + std::to_string(end_us), "output.snapshot_interval_us=" + std::to_string(snapshot_us)});
 }
 
 std::string temp_dir(const std::string& tag) {

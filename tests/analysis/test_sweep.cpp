@@ -12,6 +12,7 @@
 #include "analysis/residual_velocity_fit.hpp"
 #include "analysis/run_jobs.hpp"
 #include "io/scenario.hpp"
+#include "support/test_patch.hpp"
 
 namespace wa = weft::analysis;
 namespace fs = std::filesystem;
@@ -107,15 +108,7 @@ TEST(Sweep, JobRunnerRecordsFailuresWithoutStopping) {
 TEST(Sweep, SweepsATinyScenario) {
   const fs::path dir = temp_dir("sweep_run");
   const fs::path scenario = dir / "patch.toml";
-  std::ofstream(scenario) << R"(name = "test_patch"
-[target]
-width_cm = 1.0
-span_cm = 1.0
-[projectile]
-preset = "fsp_22"
-mass_g = 0.1
-diameter_cm = 0.3
-[run]
+  std::ofstream(scenario) << weft::test::test_patch_toml("test_patch") << R"([run]
 end_time_us = 4
 [output]
 history_interval_us = 1.0
