@@ -19,13 +19,15 @@ int cmd_fabric(const std::string& scenario, const std::string& preset, bool as_j
   Scenario s;
   if (!scenario.empty()) s = Scenario::from_file(scenario);
   else { s.fabric.spec = fabric_preset(preset.empty() ? "style706" : preset); s.fabric.preset = preset.empty() ? "style706" : preset; }
-  const WovenGeometry g = WovenGeometry::derive(s.fabric.spec, s.fabric.multilayer_as_one);
+  const WovenGeometry g = WovenGeometry::derive(s.fabric.spec, s.fabric.multilayer_as_one, s.fabric.yarn_scale);
   const Material k = kevlar_km2();
   json j = {{"preset", s.fabric.preset},
             {"thickness_cm", s.fabric.spec.thickness_cm * s.fabric.multilayer_as_one},
+            {"modelled_thickness_cm", s.fabric.spec.thickness_cm * s.fabric.multilayer_as_one * s.fabric.yarn_scale},
             {"crimp", s.fabric.spec.crimp},
             {"porosity", s.fabric.spec.porosity},
             {"multilayer_as_one", s.fabric.multilayer_as_one},
+            {"yarn_scale", s.fabric.yarn_scale},
             {"phi", g.phi},
             {"l1_cm", g.l1}, {"l2_cm", g.l2}, {"l3_cm", g.l3},
             {"h1_cm", g.h1}, {"h2_cm", g.h2}, {"h3_cm", g.h3},

@@ -38,6 +38,28 @@ TEST(WovenGeometry, MultilayerAsOneScales) {
   EXPECT_NEAR(g3.particle_mass / g1.particle_mass, 27.0, 1e-9);
 }
 
+TEST(WovenGeometry, YarnScaleKeepsTheArealDensityAndTheStiffnessPerWidth) {
+  const WovenGeometry g1 = WovenGeometry::derive(FabricSpec{});
+  const WovenGeometry g2 = WovenGeometry::derive(FabricSpec{}, 1, 2);
+  EXPECT_NEAR(g2.l1 / g1.l1, 2.0, 1e-12);
+  EXPECT_NEAR(g2.h2 / g1.h2, 2.0, 1e-12);
+  EXPECT_NEAR(g2.particles_per_cm2 * 4.0, g1.particles_per_cm2, 1e-9);
+  EXPECT_NEAR(g2.areal_density, g1.areal_density, 1e-12);  // the same fabric, coarser
+  EXPECT_NEAR(g2.particle_mass / g1.particle_mass, 4.0, 1e-9);
+  // The yarns' axial rigidity per width, E A per yarn pitch with A = V_s / L, is the real fabric's:
+  // the same tension per width at the same strain.
+  const auto per_width = [](const WovenGeometry& g) { return g.solid_volume / g.flat_bar_length / g.yarn_pitch; };
+  EXPECT_NEAR(per_width(g2) / per_width(g1), 1.0, 1e-9);
+  // With multilayer-as-one it composes: lengths x n k, areal density x n.
+  const WovenGeometry g32 = WovenGeometry::derive(FabricSpec{}, 3, 2);
+  EXPECT_NEAR(g32.l1 / g1.l1, 6.0, 1e-12);
+  EXPECT_NEAR(g32.areal_density, 3.0 * g1.areal_density, 1e-12);
+  FabricSpec ellipsoid;
+  ellipsoid.mass_model = "ellipsoid";
+  EXPECT_THROW(WovenGeometry::derive(ellipsoid, 1, 2), std::invalid_argument);
+  EXPECT_THROW(WovenGeometry::derive(FabricSpec{}, 1, 0), std::invalid_argument);
+}
+
 TEST(WovenGeometry, EllipsoidMassModelIsTheLiteralReference) {
   FabricSpec s;
   s.mass_model = "ellipsoid";

@@ -7,10 +7,14 @@
 
 namespace weft {
 
-WovenGeometry WovenGeometry::derive(const FabricSpec& spec, int layers_as_one) {
+WovenGeometry WovenGeometry::derive(const FabricSpec& spec, int layers_as_one, int yarn_scale) {
   if (layers_as_one < 1) throw std::invalid_argument("multilayer_as_one must be at least 1");
+  if (yarn_scale < 1) throw std::invalid_argument("yarn_scale must be at least 1");
+  if (yarn_scale > 1 && spec.mass_model != "areal_density")
+    throw std::invalid_argument("yarn_scale > 1 needs mass_model = \"areal_density\" (the ellipsoid mass would grow with the scale)");
   const double n = layers_as_one;
-  const double t = spec.thickness_cm * n;
+  // Every length of the weave scales with n (section 5.7.3) and with the yarn scale k.
+  const double t = spec.thickness_cm * n * yarn_scale;
   WovenGeometry g;
   // eq 4.2: 2 l2 = t/2.
   g.l2 = t / 4.0;

@@ -40,7 +40,11 @@ struct WovenGeometry {
 
   // Derive everything from the fabric description. `layers_as_one` = n physical layers modelled
   // as one layer of thickness n t (section 5.7.3): areal density n times one layer's.
-  static WovenGeometry derive(const FabricSpec& spec, int layers_as_one = 1);
+  // `yarn_scale` = k: a coarser discretisation of the same fabric (model.md "other resolutions"):
+  // every length of the weave k times larger (k^2 fewer particles per area) while the areal
+  // density stays that of the n physical layers, so the mass per area and the bars' axial
+  // stiffness per width (V_s follows the mass) are the real fabric's. k = 1 is the reference.
+  static WovenGeometry derive(const FabricSpec& spec, int layers_as_one = 1, int yarn_scale = 1);
 };
 
 }  // namespace weft

@@ -189,6 +189,7 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("layers", s.fabric.layers, 1, 64);
     r.choice("treatment", s.fabric.treatment, {"neat", "stf"});
     r.get("multilayer_as_one", s.fabric.multilayer_as_one, 1, 36);
+    r.get("yarn_scale", s.fabric.yarn_scale, 1, 8);
     r.get("pair_bars", s.fabric.pair_bars);
     r.get("thickness_cm", s.fabric.spec.thickness_cm, 0.0, 1.0, true);
     r.get("crimp", s.fabric.spec.crimp, 0.0, 0.5, true);
@@ -349,7 +350,7 @@ void Scenario::resolve_derived() {
     throw InputError(fmt::format("{}: {}", source, e.what()));
   }
   if (projectile.surface_spacing_cm == 0)
-    projectile.surface_spacing_cm = WovenGeometry::derive(fabric.spec, fabric.multilayer_as_one).h1;
+    projectile.surface_spacing_cm = WovenGeometry::derive(fabric.spec, fabric.multilayer_as_one, fabric.yarn_scale).h1;
 }
 
 ProjectileSpec projectile_spec_of(const Scenario& s) {
@@ -374,7 +375,8 @@ std::string Scenario::resolved_toml() const {
   toml::table t;
   t.insert("name", name);
   t.insert("fabric", toml::table{{"preset", fabric.preset}, {"layers", fabric.layers}, {"treatment", fabric.treatment},
-                                 {"multilayer_as_one", fabric.multilayer_as_one}, {"pair_bars", fabric.pair_bars},
+                                 {"multilayer_as_one", fabric.multilayer_as_one}, {"yarn_scale", fabric.yarn_scale},
+                                 {"pair_bars", fabric.pair_bars},
                                  {"thickness_cm", fabric.spec.thickness_cm}, {"crimp", fabric.spec.crimp},
                                  {"porosity", fabric.spec.porosity},
                                  {"areal_density_g_cm2", fabric.spec.areal_density_g_cm2},

@@ -25,6 +25,7 @@ struct Scenario {
     int layers = 1;
     std::string treatment = "neat";  // "neat" | "stf": STF Kevlar (mixture EOS, +25 % mass, Bingham friction)
     int multilayer_as_one = 1;       // physical layers per modelled layer (section 5.7.3)
+    int yarn_scale = 1;              // coarser discretisation: weave lengths x k, same areal density (1 = reference)
     bool pair_bars = true;           // tension-only bars between the two chains of a yarn
     FabricSpec spec;                 // filled from the preset, keys override
   } fabric;

@@ -195,6 +195,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["modelled_physical_layers"] = s.fabric.layers * s.fabric.multilayer_as_one;
   out["projectile_inertia_g_cm2"] = {sim.bodies[0].inertia.x, sim.bodies[0].inertia.y, sim.bodies[0].inertia.z};
   out["projectile_spin_rad_s"] = norm(sim.bodies[0].angular_velocity_world()) * 1e6;
+  out["yarn_scale"] = s.fabric.yarn_scale;
   out["target_areal_density_g_cm2"] = sim.geometry.areal_density * s.fabric.layers;
   out["particles"] = sim.particles.size();
   out["projectile_particles"] = sim.bodies[0].count;
@@ -259,9 +260,10 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
              g.particle_mass, sim.materials[0].youngs_modulus, sim.params.failure.eps_f0, sim.params.failure.eps_f_max,
              sim.dt(), threads);
     const Material& fm = sim.materials[0];
-    fmt::print(stderr, "weft: fabric {} | areal density {:.5f} g/cm2, bar V0 {:.4e} cm3 | friction mu_f {:.3f}, "
-               "tau0 {:.4g} MPa, stick mass {}\n",
-               fm.name, g.areal_density, g.solid_volume, sim.params.contact.friction.coulomb_coefficient,
+    fmt::print(stderr, "weft: fabric {} | yarn scale {}{} | areal density {:.5f} g/cm2, bar V0 {:.4e} cm3 | "
+               "friction mu_f {:.3f}, tau0 {:.4g} MPa, stick mass {}\n",
+               fm.name, s.fabric.yarn_scale, s.fabric.yarn_scale == 1 ? " (reference geometry)" : " (coarse: lengths x k)",
+               g.areal_density, g.solid_volume, sim.params.contact.friction.coulomb_coefficient,
                fm.bingham_yield_stress * units::mbar_to_mpa, s.physics.friction_stick_mass);
     if (fm.eos.kind == EosKind::mixture) {
       const MixtureEos& mx = fm.eos.mixture;

@@ -85,7 +85,7 @@ Simulation::Simulation(const Scenario& s) {
   // stays the Kevlar solid volume (WovenGeometry::derive).
   FabricSpec spec = s.fabric.spec;
   if (stf) spec.added_mass_ratio = composition.alpha;
-  geometry = WovenGeometry::derive(spec, s.fabric.multilayer_as_one);
+  geometry = WovenGeometry::derive(spec, s.fabric.multilayer_as_one, s.fabric.yarn_scale);
   Fixture fx;
   fx.kind = s.target.fixture;
   fx.width = s.target.width_cm;
