@@ -331,6 +331,14 @@ nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt) {
   st.decided_by = r.get_str();
   st.threads = r.get<int>();
   if (opt.threads > 0) st.threads = opt.threads;
+  if (opt.end_time_us > 0) {
+    if (st.outcome != "in_contact_at_end")
+      throw InputError(fmt::format("{}: the run is already decided ({}); nothing to extend", path, st.outcome));
+    if (!(opt.end_time_us > s.run.end_time_us))
+      throw InputError(fmt::format("{}: --end-time-us {} is not later than the run's end time {} us", path,
+                                   opt.end_time_us, s.run.end_time_us));
+    s.run.end_time_us = opt.end_time_us;
+  }
   omp_set_num_threads(st.threads);
   Simulation sim(s);
   sim.restore_counters(r.get<SimulationCounters>());

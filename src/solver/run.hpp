@@ -17,6 +17,8 @@ struct RunOptions {
   int threads = 0;        // 0 = scenario's, then all cores
   bool quiet = false;
   bool progress_tty = false;
+  // resume_run only: run on to this later end time (us) instead of the scenario's; 0 = keep it.
+  double end_time_us = 0;
   // Called before every step (instrumentation and fault-injection tests).
   std::function<void(Simulation&)> before_step;
 };
@@ -27,7 +29,8 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt);
 
 // Continues the run whose checkpoint is RUN_DIR/checkpoint.bin, writing into RUN_DIR. The result
 // equals the uninterrupted run's, bit for bit, when the thread count is the same (the default:
-// the checkpoint records it).
+// the checkpoint records it). With opt.end_time_us the run goes on to that later end time (an
+// undecided run extended); the checkpoint and scenario.resolved.toml then record the new one.
 nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt);
 
 // Keys of summary.json that measure the machine rather than the physics (excluded when comparing
