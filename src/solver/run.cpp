@@ -212,11 +212,15 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   if (checkpoints) out["checkpoints"] = {{"written", checkpoint_count}, {"seconds", checkpoint_seconds}};
   out["neighbor_list_builds"] = sim.neighbors.builds();
   out["failed_particles"] = sim.failed_particles();
-  out["max_temperature_k"] = [&] {
-    double t = 0;
-    for (std::size_t i = 0; i < sim.particles.size(); ++i) t = std::max(t, sim.particles.temperature[i]);
-    return t;
-  }();
+  // Peak temperature over all particles, and over the intact ones (damage < 1): failed debris goes on
+  // taking friction and viscous heat after it has failed, so the first can be that of debris.
+  double t_max = 0, t_max_intact = 0;
+  for (std::size_t i = 0; i < sim.particles.size(); ++i) {
+    t_max = std::max(t_max, sim.particles.temperature[i]);
+    if (sim.particles.damage[i] < 1.0) t_max_intact = std::max(t_max_intact, sim.particles.temperature[i]);
+  }
+  out["max_temperature_k"] = t_max;
+  out["max_temperature_intact_k"] = t_max_intact;
   out["energy_j"] = {
       {"initial_total", E0 * J},
       {"final_total", final_total * J},
