@@ -21,6 +21,7 @@ struct Opts {
   std::string suite = "all", out = "runs/validate", resolution = "coarse", treatment, data;
   std::vector<int> layers;
   std::vector<double> speeds;
+  std::vector<std::string> overrides;
   int max_cases = 0, jobs = 0, threads = 0;
   double end_time_us = 0;
   bool reuse = false, dry_run = false, quiet = false, json = false;
@@ -43,6 +44,7 @@ int cmd_validate(const Opts& o) {
     filter.treatment = o.treatment;
     filter.max_cases = o.max_cases;
     if (o.end_time_us > 0) filter.end_time_us = o.end_time_us;
+    filter.overrides = o.overrides;
     cases = validation_cases(data, o.suite, res, filter);
   } catch (const analysis::InputError& e) {
     throw weft::InputError(e.what());
@@ -74,6 +76,7 @@ int cmd_validate(const Opts& o) {
   if (!plots.made && !o.quiet) fmt::print(stderr, "weft validate: no plots: {}\n", plots.message);
   ReportInfo info;
   info.command = o.command;
+  info.overrides = o.overrides;
   info.resolution = res;
   info.data_dir = data.dir;
   info.total_wall_seconds = wall;
@@ -139,6 +142,7 @@ Registered register_validate(CLI::App& app) {
   c->add_option("--threads", o->threads, "OpenMP threads per simulation (default: cores / jobs)")
       ->check(CLI::PositiveNumber);
   c->add_option("--data", o->data, "reference data folder (default ../shared/reference/data of the source tree)");
+  c->add_option("--set", o->overrides, "override a scenario value in every case (table.key=value; repeatable)");
   c->add_flag("--reuse", o->reuse, "reuse finished runs of the same case and scenario in DIR");
   c->add_flag("--dry-run", o->dry_run, "list the selected cases and exit");
   c->add_flag("--quiet", o->quiet, "no progress on stderr");
@@ -153,6 +157,7 @@ Registered register_validate(CLI::App& app) {
             if (o->end_time_us > 0) cmd += fmt::format(" --end-time-us {}", o->end_time_us);
             if (o->jobs > 0) cmd += fmt::format(" --jobs {}", o->jobs);
             if (o->threads > 0) cmd += fmt::format(" --threads {}", o->threads);
+            for (const auto& s : o->overrides) cmd += " --set " + s;
             if (o->reuse) cmd += " --reuse";
             o->command = cmd;
             return cmd_validate(*o);

@@ -293,6 +293,17 @@ std::vector<ValidationCase> validation_cases(const ReferenceData& data, const st
     }
   }
   if (filter.max_cases > 0 && static_cast<int>(cases.size()) > filter.max_cases) cases.resize(filter.max_cases);
+  if (!filter.overrides.empty()) {
+    // The overrides become part of the case's scenario (so --reuse tells the runs apart); a bad
+    // override is bad input before anything runs.
+    for (auto& c : cases) {
+      try {
+        c.scenario_toml = Scenario::from_string(c.scenario_toml, c.id + ".toml", filter.overrides).resolved_toml();
+      } catch (const weft::InputError& e) {
+        throw InputError(e.what());
+      }
+    }
+  }
   return cases;
 }
 
@@ -562,6 +573,9 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
       "chain, two chains per yarn, every layer modelled; `multilayer_as_one` = 1) on the full fixture of the "
       "experiment (FSP: 5.08 cm wide strip, 10.16 cm free span; Al cylinder: 10.16 cm wide strip, 20.32 cm free span), "
       "with the default physics. Nothing of the model is coarsened or tuned to these data. ");
+  if (!info.overrides.empty())
+    add(fmt::format("**Not the default physics:** every case ran with `--set {}` (a sensitivity study). ",
+                    fmt::join(info.overrides, "`, `--set ")));
   if (info.resolution.all_fsp_speeds) {
     add("All impact speeds of Table 4.4 are run. ");
   } else {

@@ -82,6 +82,9 @@ struct CaseFilter {
   std::string treatment;            // "" = all
   int max_cases = 0;                // 0 = all (applied last, in case order)
   std::optional<double> end_time_us;  // overrides the resolution's end time
+  // Scenario overrides (`--set table.key=value`) applied to every case: a sensitivity study, not
+  // the default physics. The case's scenario is then the resolved scenario with them applied.
+  std::vector<std::string> overrides;
 };
 
 struct ValidationCase {
@@ -167,6 +170,7 @@ PlotResult make_plots(const nlohmann::json& data, const std::string& out_dir);
 
 struct ReportInfo {
   std::string command;           // the command line, for the record
+  std::vector<std::string> overrides;  // CaseFilter::overrides, stated in the report
   ValidationResolution resolution;
   std::string data_dir;
   double total_wall_seconds = 0;

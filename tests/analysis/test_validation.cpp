@@ -91,6 +91,35 @@ TEST(Validation, CasesOfTheReferenceTables) {
   EXPECT_THROW(wa::validation_cases(data, "steel_disk", wa::validation_resolution("coarse"), {}), wa::InputError);
 }
 
+TEST(Validation, OverridesReachEveryCaseAndTheReport) {
+  const fs::path dir = temp_dir("validate_set");
+  const auto data = wa::load_reference_data(fake_data(dir).string());
+  wa::CaseFilter f;
+  f.overrides = {"physics.friction_coefficient=0", "run.time_step_safety=0.4"};
+  const auto cases = wa::validation_cases(data, "all", wa::validation_resolution("coarse"), f);
+  const auto plain = wa::validation_cases(data, "all", wa::validation_resolution("coarse"), {});
+  ASSERT_EQ(cases.size(), plain.size());
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const auto s = weft::Scenario::from_string(cases[i].scenario_toml, cases[i].id + ".toml");
+    EXPECT_DOUBLE_EQ(s.physics.friction_coefficient, 0.0) << cases[i].id;
+    EXPECT_DOUBLE_EQ(s.run.time_step_safety, 0.4) << cases[i].id;
+    // everything else is the case's own scenario
+    const auto p = weft::Scenario::from_string(plain[i].scenario_toml, plain[i].id + ".toml");
+    EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, p.projectile.velocity_m_s);
+    EXPECT_EQ(s.fabric.layers, p.fabric.layers);
+    EXPECT_EQ(s.fabric.treatment, p.fabric.treatment);
+    EXPECT_NE(cases[i].scenario_toml, plain[i].scenario_toml);  // so --reuse tells them apart
+  }
+  f.overrides = {"physics.no_such_key=1"};
+  EXPECT_THROW(wa::validation_cases(data, "fsp", wa::validation_resolution("coarse"), f), wa::InputError);
+  wa::ReportInfo info;
+  info.overrides = {"physics.friction_coefficient=0"};
+  const std::string md = wa::report_markdown(data, cases, wa::suite_errors(data, cases), {}, info);
+  EXPECT_NE(md.find("Not the default physics"), std::string::npos);
+  EXPECT_NE(md.find("physics.friction_coefficient=0"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST(Validation, UnavailableCasesAreRecordedNotFatal) {
   const fs::path dir = temp_dir("validate_na");
   const auto data = wa::load_reference_data(fake_data(dir).string());
