@@ -347,7 +347,11 @@ void run_validation_cases(const std::string& exe, std::vector<ValidationCase>& c
     write_file_atomic(scenario_path, c.scenario_toml);
     RunJob job;
     job.out_dir = c.run_dir;
-    job.args = {"run", scenario_path, "--out", c.run_dir, "--threads", std::to_string(plan.threads)};
+    // Every case writes a checkpoint (not part of scenario.toml, so --reuse still matches): a case
+    // still in contact at its end time can be carried on with `weft resume DIR --end-time-us T`,
+    // and a later --reuse takes the extended result.
+    job.args = {"run", scenario_path, "--out", c.run_dir, "--threads", std::to_string(plan.threads),
+                "--set", fmt::format("output.checkpoint_interval_us={}", kValidationCheckpointUs)};
     jobs.push_back(std::move(job));
     job_case.push_back(i);
   }

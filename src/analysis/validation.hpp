@@ -66,6 +66,9 @@ ReferenceData load_reference_data(const std::string& dir);
 // Cases
 // ------------------------------------------------------------------------------------------
 
+// Checkpoint interval of every validation run (us of simulated time).
+inline constexpr double kValidationCheckpointUs = 10.0;
+
 struct ValidationResolution {
   std::string name;             // "coarse" | "full"
   bool all_fsp_speeds = false;  // coarse: 3 speeds per layer count (kCoarseFspSpeeds)

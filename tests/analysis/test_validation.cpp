@@ -120,6 +120,25 @@ TEST(Validation, OverridesReachEveryCaseAndTheReport) {
   fs::remove_all(dir);
 }
 
+TEST(Validation, EveryRunWritesCheckpoints) {
+  const fs::path dir = temp_dir("validate_ckp");
+  const auto data = wa::load_reference_data(fake_data(dir).string());
+  wa::CaseFilter f;
+  f.max_cases = 1;
+  auto cases = wa::validation_cases(data, "fsp", wa::validation_resolution("coarse"), f);
+  ASSERT_EQ(cases.size(), 1u);
+  // A stand-in for weft that records its arguments in the run folder (argument 4) and fails.
+  const fs::path exe = dir / "fake_weft.sh";
+  std::ofstream(exe) << "#!/bin/sh\necho \"$@\" > \"$4/args.txt\"\nexit 1\n";
+  fs::permissions(exe, fs::perms::owner_all);
+  wa::run_validation_cases(exe.string(), cases, (dir / "out").string(), wa::plan_jobs(1, 1), false, true);
+  std::ifstream in(dir / "out" / "fsp" / cases[0].id / "args.txt");
+  std::string args((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(args.find("--set output.checkpoint_interval_us=10"), std::string::npos) << args;
+  EXPECT_EQ(cases[0].status, "failed");
+  fs::remove_all(dir);
+}
+
 TEST(Validation, UnavailableCasesAreRecordedNotFatal) {
   const fs::path dir = temp_dir("validate_na");
   const auto data = wa::load_reference_data(fake_data(dir).string());
