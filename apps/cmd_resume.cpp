@@ -28,9 +28,7 @@ Registered register_resume(CLI::App& app) {
             opt.progress_tty = isatty(STDERR_FILENO) != 0;
             const nlohmann::json summary = resume_run(o->dir, opt);
             if (o->json) std::cout << summary.dump(2) << "\n";
-            else fmt::print("{}: {} -> residual {:.1f} m/s ({})\n", summary["scenario"].get<std::string>(),
-                            summary["outcome"].get<std::string>(), summary["residual_velocity_m_s"].get<double>(),
-                            summary["outcome_reason"].get<std::string>());
+            else print_run_result(summary, o->dir);
             return 0;
           }};
 }

@@ -32,13 +32,7 @@ int cmd_run(const std::string& path, const std::string& out, int threads, const 
   if (as_json) {
     std::cout << summary.dump(2) << "\n";
   } else {
-    fmt::print("{}: {} at {:.1f} m/s -> residual {:.1f} m/s ({})\n", s.name, summary["outcome"].get<std::string>(),
-               summary["impact_velocity_m_s"].get<double>(), summary["residual_velocity_m_s"].get<double>(),
-               summary["outcome_reason"].get<std::string>());
-    fmt::print("  {} particles, {} steps, {:.1f} s wall, {:.1f} ns per particle-step, energy error {:.3g}\n",
-               summary["particles"].get<long>(), summary["steps"].get<long>(), summary["wall_seconds"].get<double>(),
-               summary["ns_per_particle_step"].get<double>(), summary["energy_j"]["relative_error"].get<double>());
-    fmt::print("  outputs in {}/\n", opt.out_dir);
+    print_run_result(summary, opt.out_dir);
   }
   return 0;
 }

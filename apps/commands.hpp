@@ -3,6 +3,8 @@
 // register_X adds the subcommand and returns the function to run when it was chosen.
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
 
 namespace weft::cli {
 
@@ -22,5 +24,9 @@ Registered register_plot(CLI::App& app);
 Registered register_sweep(CLI::App& app);
 Registered register_v50(CLI::App& app);
 Registered register_validate(CLI::App& app);
+
+// The result of a run (summary.json) for people: outcome, cost, where the outputs are, and what to
+// do with a run still undecided at its end time (apps/run_result.cpp).
+void print_run_result(const nlohmann::json& summary, const std::string& out_dir);
 
 }  // namespace weft::cli
