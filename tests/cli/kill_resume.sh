@@ -5,22 +5,8 @@ set -u
 weft="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-cat > "$tmp/s.toml" <<'TOML'
-name = "resume_test"
-[target]
-width_cm = 0.8
-span_cm = 0.8
-[projectile]
-mass_g = 0.1
-diameter_cm = 0.3
-velocity_m_s = 150
-[run]
-end_time_us = 12
-threads = 2
-[output]
-history_interval_us = 0.5
-checkpoint_interval_us = 1.0
-TOML
+. "$(dirname "$0")/checkpointed_patch.sh"
+checkpointed_patch resume_test 12 2 > "$tmp/s.toml"
 "$weft" run "$tmp/s.toml" --out "$tmp/ref" --quiet >/dev/null || { echo "FAIL: reference run"; exit 1; }
 "$weft" run "$tmp/s.toml" --out "$tmp/cut" --quiet >/dev/null &
 pid=$!

@@ -6,26 +6,9 @@ set -u
 weft="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-scenario() {
-cat <<TOML
-name = "extend_test"
-[target]
-width_cm = 0.8
-span_cm = 0.8
-[projectile]
-mass_g = 0.1
-diameter_cm = 0.3
-velocity_m_s = 150
-[run]
-end_time_us = $1
-threads = 1
-[output]
-history_interval_us = 0.5
-checkpoint_interval_us = 1.0
-TOML
-}
-scenario 3 > "$tmp/short.toml"
-scenario 6 > "$tmp/long.toml"
+. "$(dirname "$0")/checkpointed_patch.sh"
+checkpointed_patch extend_test 3 1 > "$tmp/short.toml"
+checkpointed_patch extend_test 6 1 > "$tmp/long.toml"
 "$weft" run "$tmp/long.toml" --out "$tmp/ref" --quiet >/dev/null || { echo "FAIL: reference run"; exit 1; }
 "$weft" run "$tmp/short.toml" --out "$tmp/ext" --quiet >/dev/null || { echo "FAIL: short run"; exit 1; }
 grep -q '"outcome": "in_contact_at_end"' "$tmp/ext/summary.json" || { echo "FAIL: the short run should be undecided"; exit 1; }
