@@ -5,7 +5,7 @@ set -u
 weft="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-. "$(dirname "$0")/checkpointed_patch.sh"
+. "$(dirname "$0")/resume_common.sh"
 checkpointed_patch resume_test 12 2 > "$tmp/s.toml"
 "$weft" run "$tmp/s.toml" --out "$tmp/ref" --quiet >/dev/null || { echo "FAIL: reference run"; exit 1; }
 "$weft" run "$tmp/s.toml" --out "$tmp/cut" --quiet >/dev/null &
@@ -21,14 +21,4 @@ kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 [ -f "$tmp/cut/checkpoint.bin" ] || { echo "FAIL: no checkpoint was written"; exit 1; }
 if [ -f "$tmp/cut/summary.json" ]; then echo "note: run finished before the kill; resuming anyway"; fi
 "$weft" resume "$tmp/cut" --quiet >/dev/null || { echo "FAIL: resume"; exit 1; }
-python3 - "$tmp/ref/summary.json" "$tmp/cut/summary.json" "$tmp/ref/history.csv" "$tmp/cut/history.csv" <<'PY'
-import json, sys
-a, b = (json.load(open(p)) for p in sys.argv[1:3])
-timing = {"wall_seconds", "ns_per_particle_step", "neighbor_list_builds", "snapshots", "checkpoints"}
-diff = [k for k in a if k not in timing and a[k] != b.get(k)]
-if diff:
-    print("FAIL: summaries differ in", diff, [(a[k], b.get(k)) for k in diff]); sys.exit(1)
-if open(sys.argv[3]).read() != open(sys.argv[4]).read():
-    print("FAIL: histories differ"); sys.exit(1)
-print("ok: resumed run equals the uninterrupted run, steps", a["steps"])
-PY
+same_run "$tmp/ref" "$tmp/cut" "resumed run equals the uninterrupted run"
