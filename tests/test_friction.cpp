@@ -222,9 +222,10 @@ TEST(ContactFriction, NewtonsThirdLawHoldsWithFrictionOnARandomCluster) {
   Cluster c;
   c.build(0.3, 2e-3);
   const auto& p = c.sim.particles;
-  double heat = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) heat += c.sim.scratch.heat_friction[i];
-  ASSERT_GT(heat, 0);  // friction acts here
+  int sliding = 0;  // friction acts here: pairs that carry a friction force
+  for (std::size_t slot = 0; slot < c.sim.scratch.slots(); ++slot)
+    if (const auto* r = c.sim.scratch.record(slot); r && (r->frx != 0 || r->fry != 0 || r->frz != 0)) ++sliding;
+  ASSERT_GT(sliding, 0);
   const auto& q = p;
   Vec3 F{}, M{};
   double fscale = 0;

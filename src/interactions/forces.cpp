@@ -19,8 +19,7 @@ template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.a00, &s.a01, &s.a02, &s.a11, &s.a12, &s.a22, &s.reach, &s.inertial_mass,
                     &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_friction, &s.heat_conduction,
-                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.vbx, &s.vby, &s.vbz, &s.wbx, &s.wby,
-                    &s.wbz, &s.j00, &s.j01, &s.j02, &s.j11, &s.j12, &s.j22, &s.bar_k, &s.bar_rk};
+                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.j00, &s.j01, &s.j02, &s.j11, &s.j12, &s.j22, &s.bar_k, &s.bar_rk};
 }
 template <class S>
 auto bar_arrays(S& s) {
@@ -189,9 +188,9 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         ps.ttx = po.grad_theta_i.x; ps.tty = po.grad_theta_i.y; ps.ttz = po.grad_theta_i.z;
         ps.area = po.area;
         ps.reff = po.r_eff;
-        ps.rdi = ri.r;
-        ps.rdj = rj.r;
-        ps.fric = 0;
+        ps.rdi = static_cast<float>(ri.r);
+        ps.rdj = static_cast<float>(rj.r);
+        ps.frx = ps.fry = ps.frz = 0;
         touching += po.area > 0 ? 1 : 0;
         osum += po.volume;
       }
@@ -238,7 +237,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       ForceScratch::PairRecord* rec = s.record(slot);
       if (!rec || rec->ov <= 0) continue;
       ForceScratch::PairRecord& ps = *rec;
-      ps.fric = 0;
+      ps.frx = ps.fry = ps.frz = 0;
       const std::int32_t j = row[k];
       const double peff = w * (p.pressure[i] + p.pressure[j]);
       const Vec3 g{ps.gx, ps.gy, ps.gz};
@@ -297,7 +296,9 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       if (r.power > 0) {
         f += r.force;
         t += cross(cp.rci, r.force);
-        ps.fric = r.power / vt_norm;  // |f|, for the heat (compute_friction_heat)
+        ps.frx = static_cast<float>(r.force.x);  // for the heat (compute_friction_heat)
+        ps.fry = static_cast<float>(r.force.y);
+        ps.frz = static_cast<float>(r.force.z);
       }
     }
     p.fx[i] += f.x; p.fy[i] += f.y; p.fz[i] += f.z;
@@ -317,21 +318,18 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
     const std::int32_t* row = nl.row(i);
     const int cnt = nl.count(i);
     const Vec3 vi{p.vx[i], p.vy[i], p.vz[i]}, wi{s.wx[i], s.wy[i], s.wz[i]};
-    const Vec3 vbi{s.vbx[i], s.vby[i], s.vbz[i]}, wbi{s.wbx[i], s.wby[i], s.wbz[i]};
     double heat = 0;
     for (int k = 0; k < cnt; ++k) {
       const std::size_t slot = nl.slot(i, k);
       const ForceScratch::PairRecord* rec = s.record(slot);
-      if (!rec || rec->ov <= 0 || !(rec->fric > 0)) continue;
+      if (!rec || rec->ov <= 0) continue;
+      const Vec3 f{rec->frx, rec->fry, rec->frz};
+      if (f.x == 0 && f.y == 0 && f.z == 0) continue;
       const std::int32_t j = row[k];
       const ContactPoint cp = contact_point(p, s, i, j, slot);
-      // the force's direction: against the slip it was evaluated at
-      const Vec3 vt = contact_slip(cp, vi, wi, Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
-      const double vt_norm = norm(vt);
-      if (!(vt_norm > 0)) continue;
       // the slip it works against: the mean over the coming step
-      const Vec3 gbar = contact_slip(cp, vbi, wbi, Vec3{s.vbx[j], s.vby[j], s.vbz[j]}, Vec3{s.wbx[j], s.wby[j], s.wbz[j]});
-      const double D = rec->fric * dot(vt, gbar) / vt_norm * dt;  // -f . gbar dt
+      const Vec3 gbar = contact_slip(cp, vi, wi, Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
+      const double D = -dot(f, gbar) * dt;
       heat += (p.fixed[j] ? 1.0 : 0.5) * D;
     }
     s.heat_friction[i] = heat;

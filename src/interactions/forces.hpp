@@ -33,7 +33,6 @@ struct ForceScratch {
   std::vector<double> j00, j01, j02, j11, j12, j22;   // world inverse inertia R diag(1/I) R^T (free particles)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
-  std::vector<double> vbx, vby, vbz, wbx, wby, wbz;   // mean velocities over the coming step (friction heat)
   // Touching pairs: what pass 1 found, one record per touching slot, read together by pass 2.
   // Only about a third of the listed pairs touch, so the records live in per-thread arenas
   // (each thread appends those of its particles, which stay contiguous) and each slot holds the
@@ -43,8 +42,11 @@ struct ForceScratch {
     double gx, gy, gz;     // dO/dc_j
     double ttx, tty, ttz;  // dO/dtheta_i
     double area, reff;     // contact (lens) area and its radius
-    double rdi, rdj;       // directional radii of the row's particle and of j
-    double fric;           // magnitude of the pair's friction force (0: none)
+    // Single precision (96 bytes a record, not 120): the directional radii place the contact point
+    // (both rows of a pair round the same two values, so the pair's levers stay exactly
+    // symmetric), and the friction force is read only for its heat.
+    float rdi, rdj;        // directional radii of the row's particle and of j
+    float frx, fry, frz;   // the pair's friction force on the row's particle (0: none)
   };
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
   static constexpr int kArenaBits = 24;  // record index within its thread's arena
@@ -105,9 +107,11 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s);
 // The heat of this step's friction (eqs 5.43-5.44): each pair's friction force times the pair's
-// mean slip over the coming step (from the mean velocities s.vb*, s.wb*: in velocity Verlet,
-// v(n+3/2) = v(n+1/2) + F(n+1) dt / m exactly, so this is the work the force does), half to each
-// particle, all of it to the free one when its partner is fixed. The ledger then closes.
+// mean slip over the coming step, half to each particle, all of it to the free one when its
+// partner is fixed. Runs after the second half kick, so p.v* hold v(n+1) and s.w* the matching
+// angular velocities (Simulation::kick): in velocity Verlet, v(n+3/2) = v(n+1/2) + F(n+1) dt / m
+// exactly, so v(n+1) is the mean velocity of the coming step and this is the work the force does.
+// The ledger then closes.
 void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s);
 // Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
 // released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2).

@@ -224,7 +224,6 @@ void Simulation::initialize() {
 // ---------------------------------------------------------------------------------------------
 // Forces.
 void Simulation::compute_forces(PhaseClock* clock) {
-  const std::size_t n = particles.size();
   auto& p = particles;
   // Rigid bodies' particles turn with their body (friction's contact-point velocities).
   for (const auto& b : bodies) {
@@ -257,47 +256,20 @@ void Simulation::compute_forces(PhaseClock* clock) {
     c_.projectile_contacts += contacts;
     c_.leading_contacts += leading;
   }
-  // Friction heat: each pair's friction force against its mean slip over the coming step. The
-  // mean velocities follow from this step's total forces (velocity Verlet: v(n+3/2) =
-  // v(n+1/2) + F dt / m, L(n+3/2) = L(n+1/2) + R^T tau dt).
-  const double dt = c_.dt;
-  if (dt > 0) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (p.fixed[i] || p.body[i] >= 0) {
-        scratch.vbx[i] = scratch.vby[i] = scratch.vbz[i] = 0;
-        scratch.wbx[i] = scratch.wby[i] = scratch.wbz[i] = 0;
-        continue;
-      }
-      const double a = 0.5 * dt * p.inv_mass[i];
-      scratch.vbx[i] = p.vx[i] + a * p.fx[i];
-      scratch.vby[i] = p.vy[i] + a * p.fy[i];
-      scratch.vbz[i] = p.vz[i] + a * p.fz[i];
-      // R diag(1/I) (L + R^T tau dt/2) = omega + I_world^-1 tau dt/2 (both from the shape pass)
-      const auto& s = scratch;
-      const double h = 0.5 * dt, tx = p.tx[i] * h, ty = p.ty[i] * h, tz = p.tz[i] * h;
-      scratch.wbx[i] = s.wx[i] + s.j00[i] * tx + s.j01[i] * ty + s.j02[i] * tz;
-      scratch.wby[i] = s.wy[i] + s.j01[i] * tx + s.j11[i] * ty + s.j12[i] * tz;
-      scratch.wbz[i] = s.wz[i] + s.j02[i] * tx + s.j12[i] * ty + s.j22[i] * tz;
-    }
-    for (const auto& b : bodies) {
-      const Vec3 V = b.velocity + b.force * (0.5 * dt / b.mass);
-      RigidBody mid = b;
-      mid.angular_momentum = b.angular_momentum + rotation_matrix(b.orientation).transpose_times(b.torque) * (0.5 * dt);
-      const Vec3 W = mid.angular_velocity_world();
-      for (std::size_t i = b.first; i < b.first + b.count; ++i) {
-        const Vec3 v = V + cross(W, p.position(i) - b.position);
-        scratch.vbx[i] = v.x; scratch.vby[i] = v.y; scratch.vbz[i] = v.z;
-        scratch.wbx[i] = W.x; scratch.wby[i] = W.y; scratch.wbz[i] = W.z;
-      }
-    }
-    if (clock) clock->lap(PhaseTimes::bodies);
-    compute_friction_heat(p, neighbors, dt, scratch);
-    if (clock) clock->lap(PhaseTimes::friction_heat);
+  if (clock) clock->lap(PhaseTimes::bodies);
+}
+
+// Heat of this step: friction's (from v(n+1), so after the second half kick), then every
+// dissipation's heat into the particles' internal energy (eqs 4.45, 4.48, 5.44).
+void Simulation::deposit_heat(PhaseClock* clock) {
+  auto& p = particles;
+  const std::size_t n = p.size();
+  if (c_.dt > 0) {
+    compute_friction_heat(p, neighbors, c_.dt, scratch);
   } else {
     std::fill(scratch.heat_friction.begin(), scratch.heat_friction.end(), 0.0);
   }
-  // Heat from this step's dissipation goes into the particles' internal energy (eqs 4.45, 4.48, 5.44).
+  if (clock) clock->lap(PhaseTimes::friction_heat);
   double hd = 0, hv = 0, hf = 0;
 #pragma omp parallel for schedule(static) reduction(+ : hd, hv, hf)
   for (std::size_t i = 0; i < n; ++i) {
@@ -356,6 +328,8 @@ double Simulation::kick(double h) {
   // array addresses in registers (the std::vector members could otherwise alias the stores).
   double* __restrict vx = p.vx.data(); double* __restrict vy = p.vy.data(); double* __restrict vz = p.vz.data();
   double* __restrict lx = p.lx.data(); double* __restrict ly = p.ly.data(); double* __restrict lz = p.lz.data();
+  double* __restrict wx = scratch.wx.data(); double* __restrict wy = scratch.wy.data();
+  double* __restrict wz = scratch.wz.data();
   const double* __restrict fx = p.fx.data(); const double* __restrict fy = p.fy.data(); const double* __restrict fz = p.fz.data();
   const double* __restrict tx = p.tx.data(); const double* __restrict ty = p.ty.data(); const double* __restrict tz = p.tz.data();
   const double* __restrict qw = p.qw.data(); const double* __restrict qx = p.qx.data();
@@ -366,27 +340,49 @@ double Simulation::kick(double h) {
   const double* __restrict stiff = p.stiffness.data(); const double* __restrict rstiff = p.rot_stiffness.data();
   const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
   const double* __restrict iiz = p.inv_iz.data();
+  const double* __restrict j00 = scratch.j00.data(); const double* __restrict j01 = scratch.j01.data();
+  const double* __restrict j02 = scratch.j02.data(); const double* __restrict j11 = scratch.j11.data();
+  const double* __restrict j12 = scratch.j12.data(); const double* __restrict j22 = scratch.j22.data();
   double ke = 0, wmax2 = 0;
-#pragma omp parallel for schedule(static) reduction(+ : ke) reduction(max : wmax2)
+  // Branch-free so it vectorises: a particle that does not move (fixed, or carried by a rigid
+  // body) kicks by 0 and adds nothing to the sums (its scratch.w* are set elsewhere).
+#pragma omp parallel for simd schedule(static) reduction(+ : ke) reduction(max : wmax2)
   for (std::size_t i = 0; i < n; ++i) {
-    if (!mobile[i]) continue;
+    const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
     // the stable step's omega^2 (stable_dt), while the particle is at hand
-    wmax2 = std::max(wmax2, stable_omega2(stiff[i], rstiff[i], inv_m[i], iix[i], iiy[i], iiz[i]));
-    const double a = h * inv_m[i];
+    wmax2 = std::max(wmax2, on * stable_omega2(stiff[i], rstiff[i], inv_m[i], iix[i], iiy[i], iiz[i]));
+    const double hh = h * on;
+    const double a = hh * inv_m[i];
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
     vz[i] += a * fz[i];
-    ke += m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
-    // world torque -> body frame: tb = q^* t q
-    const Vec3 tb = rotate(Quat{qw[i], -qx[i], -qy[i], -qz[i]}, {tx[i], ty[i], tz[i]});
-    lx[i] += h * tb.x;
-    ly[i] += h * tb.y;
-    lz[i] += h * tb.z;
+    ke += on * m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
+    const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
+    const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
+    lx[i] += hh * (tx[i] + 2.0 * (w * cx + uy * cz - uz * cy));
+    ly[i] += hh * (ty[i] + 2.0 * (w * cy + uz * cx - ux * cz));
+    lz[i] += hh * (tz[i] + 2.0 * (w * cz + ux * cy - uy * cx));
+    // The angular velocity that goes with L(n+1) for the friction heat: R diag(1/I) (L + R^T tau h)
+    // = omega + I_world^-1 tau h (omega and I_world^-1 from the shape pass at q(n+1)).
+    const double hx = tx[i] * hh, hy = ty[i] * hh, hz = tz[i] * hh;
+    wx[i] += j00[i] * hx + j01[i] * hy + j02[i] * hz;
+    wy[i] += j01[i] * hx + j11[i] * hy + j12[i] * hz;
+    wz[i] += j02[i] * hx + j12[i] * hy + j22[i] * hz;
   }
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);
     b.angular_momentum += rotate(b.orientation.conj(), b.torque) * h;
     ke += 2.0 * b.kinetic_translational();
+    // Its particles move with it: v(n+1) and omega(n+1) for the friction heat (sync_bodies sets
+    // them again after the next drift).
+    const Vec3 W = b.angular_velocity_world();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = b.first; i < b.first + b.count; ++i) {
+      const Vec3 v = b.velocity + cross(W, p.position(i) - b.position);
+      vx[i] = v.x; vy[i] = v.y; vz[i] = v.z;
+      wx[i] = W.x; wy[i] = W.y; wz[i] = W.z;
+    }
   }
   translational_kinetic_ = 0.5 * ke;
   return wmax2;
@@ -533,9 +529,10 @@ void Simulation::step() {
   }
   compute_overlaps(particles, neighbors, params.contact, scratch, &materials);  // volumes; dU = -P dV, P = EOS
   clock.lap(PhaseTimes::overlaps_pressures);
-  compute_forces(&clock);         // bars, contact, heat
+  compute_forces(&clock);         // bars, contact, rigid-body sums
   const double omega2 = kick(0.5 * dt);  // v(n+1), and the largest omega^2 for the next step
   clock.lap(PhaseTimes::kick_time_step);
+  deposit_heat(&clock);           // friction heat from v(n+1); all heat into the particles
   c_.time += dt;
   ++c_.steps;
   if (c_.fixed_dt > 0) return;

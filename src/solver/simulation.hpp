@@ -135,10 +135,14 @@ class Simulation {
 
  private:
   void compute_forces(PhaseClock* clock = nullptr);
+  void deposit_heat(PhaseClock* clock = nullptr);
   void rebuild_neighbors();  // build the list (skins from the current speeds and dt) and size the slot scratch
   void sort_particles_spatially();
   void update_damage();
-  double kick(double h);  // returns the largest omega^2 (stable_dt) over the particles it kicks
+  // The second half kick, v(n+1) and L(n+1) (with rigid bodies and their particles, and the
+  // matching angular velocities in scratch.w* for the friction heat); returns the largest
+  // omega^2 (stable_dt) over the particles it kicks.
+  double kick(double h);
   double step_from_omega2(double wmax2) const;
   void kick_drift(double hk, double hd);
   void sync_bodies();
