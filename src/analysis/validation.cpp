@@ -573,13 +573,34 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
 
   add("## Resolution\n\n");
   add(fmt::format("Resolution **{}**. ", info.resolution.name));
-  add("Every case runs the fabric at the reference resolution of section 4.2 (particles 2 l1 apart along each "
-      "chain, two chains per yarn, every layer modelled; `multilayer_as_one` = 1) on the full fixture of the "
-      "experiment (FSP: 5.08 cm wide strip, 10.16 cm free span; Al cylinder: 10.16 cm wide strip, 20.32 cm free span), "
-      "with the default physics. Nothing of the model is coarsened or tuned to these data. ");
-  if (!info.overrides.empty())
+  // fabric.yarn_scale changes the resolution, not the physics: stated as such.
+  std::string yarn_scale;
+  std::vector<std::string> physics_overrides;
+  for (const auto& o : info.overrides) {
+    const auto eq = o.find('=');
+    const std::string key = o.substr(0, eq);
+    if (key == "fabric.yarn_scale" && eq != std::string::npos) yarn_scale = o.substr(eq + 1);
+    else physics_overrides.push_back(o);
+  }
+  if (yarn_scale.empty() || yarn_scale == "1") {
+    add("Every case runs the fabric at the reference resolution of section 4.2 (particles 2 l1 apart along each "
+        "chain, two chains per yarn, every layer modelled; `multilayer_as_one` = 1) on the full fixture of the "
+        "experiment (FSP: 5.08 cm wide strip, 10.16 cm free span; Al cylinder: 10.16 cm wide strip, 20.32 cm free "
+        "span), with the default physics. Nothing of the model is coarsened or tuned to these data. ");
+  } else {
+    add(fmt::format(
+        "**Coarse yarns:** every case ran with `--set fabric.yarn_scale={0}`: each yarn is {0} times wider, "
+        "thicker and longer between crossings than the reference's (section 4.2), with the same areal density and "
+        "the same material laws, so the fabric has about {0}^2 times fewer particles and a {0} times longer time "
+        "step (docs/physics.md \"Yarn scale\"). This is a cheaper, lower-fidelity model: measured on the 1-layer "
+        "FSP case, coarse yarns fail later and take more of the projectile's energy (docs/analysis.md). Every "
+        "layer is modelled on the full fixture of the experiment (FSP: 5.08 cm wide strip, 10.16 cm free span; "
+        "Al cylinder: 10.16 cm wide strip, 20.32 cm free span); nothing is tuned to these data. ",
+        yarn_scale));
+  }
+  if (!physics_overrides.empty())
     add(fmt::format("**Not the default physics:** every case ran with `--set {}` (a sensitivity study). ",
-                    fmt::join(info.overrides, "`, `--set ")));
+                    fmt::join(physics_overrides, "`, `--set ")));
   if (info.resolution.all_fsp_speeds) {
     add("All impact speeds of Table 4.4 are run. ");
   } else {

@@ -117,6 +117,14 @@ TEST(Validation, OverridesReachEveryCaseAndTheReport) {
   const std::string md = wa::report_markdown(data, cases, wa::suite_errors(data, cases), {}, info);
   EXPECT_NE(md.find("Not the default physics"), std::string::npos);
   EXPECT_NE(md.find("physics.friction_coefficient=0"), std::string::npos);
+  EXPECT_NE(md.find("reference resolution of section 4.2"), std::string::npos);
+  // a coarser yarn scale is a resolution, stated as one (and not claimed to be the reference's)
+  info.overrides = {"fabric.yarn_scale=3"};
+  const std::string coarse = wa::report_markdown(data, cases, wa::suite_errors(data, cases), {}, info);
+  EXPECT_NE(coarse.find("Coarse yarns"), std::string::npos);
+  EXPECT_NE(coarse.find("fabric.yarn_scale=3"), std::string::npos);
+  EXPECT_EQ(coarse.find("reference resolution of section 4.2"), std::string::npos);
+  EXPECT_EQ(coarse.find("Not the default physics"), std::string::npos);
   fs::remove_all(dir);
 }
 
