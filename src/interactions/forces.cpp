@@ -19,7 +19,7 @@ template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.a00, &s.a01, &s.a02, &s.a11, &s.a12, &s.a22, &s.reach, &s.inertial_mass,
                     &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_friction, &s.heat_conduction,
-                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.j00, &s.j01, &s.j02, &s.j11, &s.j12, &s.j22, &s.bar_k, &s.bar_rk};
+                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k, &s.bar_rk};
 }
 template <class S>
 auto bar_arrays(S& s) {
@@ -57,10 +57,6 @@ void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s) {
   if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
     const Vec3 w = R * Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]};
     s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
-    const double jx = p.inv_ix[i], jy = p.inv_iy[i], jz = p.inv_iz[i];
-    auto J = [&](int r, int c) { return R.m[r][0] * jx * R.m[c][0] + R.m[r][1] * jy * R.m[c][1] + R.m[r][2] * jz * R.m[c][2]; };
-    s.j00[i] = J(0, 0); s.j01[i] = J(0, 1); s.j02[i] = J(0, 2);
-    s.j11[i] = J(1, 1); s.j12[i] = J(1, 2); s.j22[i] = J(2, 2);
   } else if (p.fixed[i]) {
     s.wx[i] = s.wy[i] = s.wz[i] = 0;
   }
@@ -223,12 +219,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
     const Vec3 wi{s.wx[i], s.wy[i], s.wz[i]};
     const double im_i = s.inertial_mass[i] > 0 ? 1.0 / s.inertial_mass[i] : 0.0;
     // Rotational compliance of particle k at lever r for a unit tangential impulse along t:
-    // (r x t) . I_world^-1 (r x t) (0 for fixed particles and rigid-body particles).
+    // (r x t) . I_world^-1 (r x t) = sum_m (R^T (r x t))_m^2 / I_m, from k's orientation (0 for
+    // fixed particles and rigid-body particles).
     auto rot_compliance = [&](std::size_t k, const Vec3& r, const Vec3& t_dir) {
       if (s.inv_rot[k] == 0) return 0.0;
-      const Vec3 b = cross(r, t_dir);
-      return s.j00[k] * b.x * b.x + s.j11[k] * b.y * b.y + s.j22[k] * b.z * b.z +
-             2.0 * (s.j01[k] * b.x * b.y + s.j02[k] * b.x * b.z + s.j12[k] * b.y * b.z);
+      const Vec3 b = rotate(p.orientation(k).conj(), cross(r, t_dir));
+      return p.inv_ix[k] * b.x * b.x + p.inv_iy[k] * b.y * b.y + p.inv_iz[k] * b.z * b.z;
     };
     Vec3 f{}, t{};
     double stiff = 0, heat = 0, conducted = 0;

@@ -30,7 +30,6 @@ struct ForceScratch {
   std::vector<double> bar_k, bar_rk;
   std::vector<double> wx, wy, wz;                     // world angular velocity (rigid body's for its particles)
   std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
-  std::vector<double> j00, j01, j02, j11, j12, j22;   // world inverse inertia R diag(1/I) R^T (free particles)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
   // Touching pairs: what pass 1 found, one record per touching slot, read together by pass 2.

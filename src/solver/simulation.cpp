@@ -340,9 +340,6 @@ double Simulation::kick(double h) {
   const double* __restrict stiff = p.stiffness.data(); const double* __restrict rstiff = p.rot_stiffness.data();
   const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
   const double* __restrict iiz = p.inv_iz.data();
-  const double* __restrict j00 = scratch.j00.data(); const double* __restrict j01 = scratch.j01.data();
-  const double* __restrict j02 = scratch.j02.data(); const double* __restrict j11 = scratch.j11.data();
-  const double* __restrict j12 = scratch.j12.data(); const double* __restrict j22 = scratch.j22.data();
   double ke = 0, wmax2 = 0;
   // Branch-free so it vectorises: a particle that does not move (fixed, or carried by a rigid
   // body) kicks by 0 and adds nothing to the sums (its scratch.w* are set elsewhere).
@@ -360,15 +357,21 @@ double Simulation::kick(double h) {
     // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
     const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
     const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-    lx[i] += hh * (tx[i] + 2.0 * (w * cx + uy * cz - uz * cy));
-    ly[i] += hh * (ty[i] + 2.0 * (w * cy + uz * cx - ux * cz));
-    lz[i] += hh * (tz[i] + 2.0 * (w * cz + ux * cy - uy * cx));
+    const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
+    const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
+    const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
+    lx[i] += hh * tbx;
+    ly[i] += hh * tby;
+    lz[i] += hh * tbz;
     // The angular velocity that goes with L(n+1) for the friction heat: R diag(1/I) (L + R^T tau h)
-    // = omega + I_world^-1 tau h (omega and I_world^-1 from the shape pass at q(n+1)).
-    const double hx = tx[i] * hh, hy = ty[i] * hh, hz = tz[i] * hh;
-    wx[i] += j00[i] * hx + j01[i] * hy + j02[i] * hz;
-    wy[i] += j01[i] * hx + j11[i] * hy + j12[i] * hz;
-    wz[i] += j02[i] * hx + j12[i] * hy + j22[i] * hz;
+    // = omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)); e = diag(1/I) tb h
+    // turned back to the world frame, e + 2w (v x e) + 2 v x (v x e) with v = vec(q).
+    const double ex = hh * iix[i] * tbx, ey = hh * iiy[i] * tby, ez = hh * iiz[i] * tbz;
+    const double vx_ = -ux, vy_ = -uy, vz_ = -uz;
+    const double dx = vy_ * ez - vz_ * ey, dy = vz_ * ex - vx_ * ez, dz = vx_ * ey - vy_ * ex;
+    wx[i] += ex + 2.0 * (w * dx + vy_ * dz - vz_ * dy);
+    wy[i] += ey + 2.0 * (w * dy + vz_ * dx - vx_ * dz);
+    wz[i] += ez + 2.0 * (w * dz + vx_ * dy - vy_ * dx);
   }
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);
