@@ -567,9 +567,19 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
   add("# weft validation report\n\n");
   add(fmt::format("Command: `{}`  \n", info.command));
   add(fmt::format("Reference data: `{}`  \n", data.dir));
-  add(fmt::format("Total wall time: {} on {} core{} ({} simulation{} at a time, {} thread{} each)\n\n",
+  add(fmt::format("Total wall time: {} on {} core{} ({} simulation{} at a time, {} thread{} each)",
                   hms(info.total_wall_seconds), info.cores, info.cores == 1 ? "" : "s", info.plan.jobs,
                   info.plan.jobs == 1 ? "" : "s", info.plan.threads, info.plan.threads == 1 ? "" : "s"));
+  {  // runs taken from an earlier invocation (--reuse) cost nothing now: say what they cost then
+    int reused = 0;
+    double reused_wall = 0;
+    for (const auto& c : cases)
+      if (c.status == "reused") { ++reused; reused_wall += c.wall_seconds; }
+    if (reused > 0)
+      add(fmt::format("; {} case{} reused from earlier runs (`--reuse`), whose own wall times add up to {}",
+                      reused, reused == 1 ? "" : "s", hms(reused_wall)));
+  }
+  add("\n\n");
 
   add("## Resolution\n\n");
   add(fmt::format("Resolution **{}**. ", info.resolution.name));

@@ -220,6 +220,12 @@ TEST(Validation, ErrorTableAndReport) {
   EXPECT_NE(md.find("<= 380.0"), std::string::npos);
   EXPECT_NE(md.find("10.0 min"), std::string::npos);
   EXPECT_NE(md.find("**No plots:** python3-matplotlib is not installed"), std::string::npos);
+  EXPECT_EQ(md.find("reused from earlier runs"), std::string::npos);
+  // a reused case states what its run cost when it ran
+  a->status = "reused";
+  const std::string md2 = wa::report_markdown(data, cases, errors, no_plots, info);
+  EXPECT_NE(md2.find("1 case reused from earlier runs (`--reuse`), whose own wall times add up to 10.0 min"),
+            std::string::npos) << md2;
   fs::remove_all(dir);
 }
 
