@@ -41,7 +41,7 @@ struct ForceScratch {
     double gx, gy, gz;     // dO/dc_j
     double ttx, tty, ttz;  // dO/dtheta_i
     double area, reff;     // contact (lens) area and its radius
-    // Single precision (96 bytes a record, not 120): the directional radii place the contact point
+    // Single precision (96 bytes a record instead of 120): the directional radii place the contact point
     // (both rows of a pair round the same two values, so the pair's levers stay exactly
     // symmetric), and the friction force is read only for its heat.
     float rdi, rdj;        // directional radii of the row's particle and of j

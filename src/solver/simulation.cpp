@@ -264,11 +264,7 @@ void Simulation::compute_forces(PhaseClock* clock) {
 void Simulation::deposit_heat(PhaseClock* clock) {
   auto& p = particles;
   const std::size_t n = p.size();
-  if (c_.dt > 0) {
-    compute_friction_heat(p, neighbors, c_.dt, scratch);
-  } else {
-    std::fill(scratch.heat_friction.begin(), scratch.heat_friction.end(), 0.0);
-  }
+  compute_friction_heat(p, neighbors, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::friction_heat);
   double hd = 0, hv = 0, hf = 0;
 #pragma omp parallel for schedule(static) reduction(+ : hd, hv, hf)
@@ -354,24 +350,18 @@ double Simulation::kick(double h) {
     vy[i] += a * fy[i];
     vz[i] += a * fz[i];
     ke += on * m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
-    // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
-    const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
-    const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-    const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
-    const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
-    const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
-    lx[i] += hh * tbx;
-    ly[i] += hh * tby;
-    lz[i] += hh * tbz;
+    // world torque -> body frame: tb = q^* t q
+    const Quat q{qw[i], qx[i], qy[i], qz[i]};
+    const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
+    lx[i] += hh * tb.x;
+    ly[i] += hh * tb.y;
+    lz[i] += hh * tb.z;
     // The angular velocity that goes with L(n+1) for the friction heat: R diag(1/I) (L + R^T tau h)
-    // = omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)); e = diag(1/I) tb h
-    // turned back to the world frame, e + 2w (v x e) + 2 v x (v x e) with v = vec(q).
-    const double ex = hh * iix[i] * tbx, ey = hh * iiy[i] * tby, ez = hh * iiz[i] * tbz;
-    const double vx_ = -ux, vy_ = -uy, vz_ = -uz;
-    const double dx = vy_ * ez - vz_ * ey, dy = vz_ * ex - vx_ * ez, dz = vx_ * ey - vy_ * ex;
-    wx[i] += ex + 2.0 * (w * dx + vy_ * dz - vz_ * dy);
-    wy[i] += ey + 2.0 * (w * dy + vz_ * dx - vx_ * dz);
-    wz[i] += ez + 2.0 * (w * dz + vx_ * dy - vy_ * dx);
+    // = omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)).
+    const Vec3 dw = rotate(q, {hh * iix[i] * tb.x, hh * iiy[i] * tb.y, hh * iiz[i] * tb.z});
+    wx[i] += dw.x;
+    wy[i] += dw.y;
+    wz[i] += dw.z;
   }
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);
