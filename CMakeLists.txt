@@ -10,7 +10,10 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 # sqrt without errno: lets the compiler keep it inline and vectorise the particle loops
 add_compile_options(-fno-math-errno)
-option(WEFT_NATIVE "Tune for the build machine (-march=native)" OFF)
+# On by default: weft is built from source on the machine that runs it, and the wide vectors and
+# FMA of -march=native make the step 20-25 % cheaper (docs/performance.md). Results then differ
+# from a portable build at the rounding level; turn it off for a binary to copy elsewhere.
+option(WEFT_NATIVE "Tune for the build machine (-march=native)" ON)
 option(WEFT_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(WEFT_BUILD_TESTS "Build the test suite" ON)
 option(WEFT_FUZZ "Build the libFuzzer target for the scenario parser (needs clang)" OFF)
@@ -25,7 +28,13 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # weft render / weft pl
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(WEFT_NATIVE)
-  add_compile_options(-march=native)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native WEFT_HAS_MARCH_NATIVE)
+  if(WEFT_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  else()
+    message(STATUS "weft: the compiler does not take -march=native; building for the generic target")
+  endif()
 endif()
 if(WEFT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)

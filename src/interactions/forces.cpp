@@ -19,11 +19,7 @@ template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.a00, &s.a01, &s.a02, &s.a11, &s.a12, &s.a22, &s.reach, &s.inertial_mass,
                     &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_friction, &s.heat_conduction,
-                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k, &s.bar_rk};
-}
-template <class S>
-auto bar_arrays(S& s) {
-  return std::array{&s.bar_fx, &s.bar_fy, &s.bar_fz, &s.bar_tx, &s.bar_ty, &s.bar_tz, &s.bar_strain, &s.bar_heat};
+                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k};
 }
 }  // namespace
 
@@ -34,13 +30,8 @@ void ForceScratch::resize_particles(std::size_t n) {
 std::size_t ForceScratch::bytes() const {
   std::size_t b = 0;
   for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
-  for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
   return b + contacts.capacity() * sizeof(std::int32_t) + slot_record.capacity() * sizeof(std::uint32_t);
-}
-
-void ForceScratch::resize_bars(std::size_t n) {
-  for (auto* v : bar_arrays(*this)) v->assign(n, 0.0);
 }
 
 void ForceScratch::resize_slots(std::size_t n) {
@@ -49,11 +40,9 @@ void ForceScratch::resize_slots(std::size_t n) {
 
 void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s) {
   const Mat3 R = rotation_matrix(p.orientation(i));
-  const double ia = 1.0 / (p.ax[i] * p.ax[i]), ib = 1.0 / (p.ay[i] * p.ay[i]), ic = 1.0 / (p.az[i] * p.az[i]);
-  // A = R diag(ia, ib, ic) R^T
-  auto A = [&](int r, int c) { return R.m[r][0] * ia * R.m[c][0] + R.m[r][1] * ib * R.m[c][1] + R.m[r][2] * ic * R.m[c][2]; };
-  s.a00[i] = A(0, 0); s.a01[i] = A(0, 1); s.a02[i] = A(0, 2);
-  s.a11[i] = A(1, 1); s.a12[i] = A(1, 2); s.a22[i] = A(2, 2);
+  const ShapeMatrix A = shape_matrix(R, p.ax[i], p.ay[i], p.az[i]);
+  s.a00[i] = A.a00; s.a01[i] = A.a01; s.a02[i] = A.a02;
+  s.a11[i] = A.a11; s.a12[i] = A.a12; s.a22[i] = A.a22;
   if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
     const Vec3 w = R * Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]};
     s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
@@ -198,6 +187,68 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
 }
 
+namespace {
+// The arrays a bar's evaluation reads.
+struct BarView {
+  const double* __restrict x; const double* __restrict y; const double* __restrict z;
+  const double* __restrict qw; const double* __restrict qx; const double* __restrict qy; const double* __restrict qz;
+  const double* __restrict damage; const double* __restrict dinc;
+  const std::int32_t* __restrict bi; const std::int32_t* __restrict bj;
+  const double* __restrict l0; const double* __restrict V0; const double* __restrict E; const double* __restrict mu;
+};
+// One bar b, always from its own end bi (so both its particles get bit-identical values and
+// f_j = -f_i exactly): tension (eq 4.36) and rotational penalty (eq 4.37) on bi, strain (eq 4.30),
+// and the heat each end receives from this step's damage increase (eq 4.40, eqs 4.48-4.49 with
+// zeta = 1/2). Branch-free: a slack bar has T = 0 (eq 4.32), and no damage increase gives dd = 0.
+struct BarEval {
+  Vec3 f, t;
+  double strain, heat, damage;
+};
+[[gnu::always_inline]] inline BarEval eval_bar(const BarView& v, std::int32_t b, const RotationalPenalty& penalty) {
+  const std::int32_t i = v.bi[b], j = v.bj[b];
+  const Vec3 d{v.x[j] - v.x[i], v.y[j] - v.y[i], v.z[j] - v.z[i]};
+  const double l = norm(d);
+  const double l0 = v.l0[b], V0 = v.V0[b], E = v.E[b], mu = v.mu[b];
+  const double dmg = 0.5 * (v.damage[i] + v.damage[j]);  // eq 4.31
+  const double T = TensionBar::tension(V0, E, dmg, l, l0);
+  const Quat ei{v.qw[i], v.qx[i], v.qy[i], v.qz[i]};
+  const Quat ej = RotationalPenalty::aligned(ei, Quat{v.qw[j], v.qx[j], v.qy[j], v.qz[j]});
+  const double dd = 0.5 * (v.dinc[i] + v.dinc[j]);
+  const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
+  return {d * (T / l), penalty.torque_on_i(V0, mu, dmg, ei, ej), TensionBar::strain(l, l0),
+          0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd, dmg};
+}
+}  // namespace
+
+void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
+  const std::size_t n = p.size();
+  const BarView bv{p.x.data(), p.y.data(), p.z.data(), p.qw.data(), p.qx.data(), p.qy.data(), p.qz.data(),
+                   p.damage.data(), s.damage_increment.data(), bonds.bi.data(), bonds.bj.data(),
+                   bonds.l0.data(), bonds.V0.data(), bonds.E.data(), bonds.mu.data()};
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t h0 = bonds.offset[i], h1 = bonds.offset[i + 1];
+    Vec3 fb{}, tb{};
+    double eps_sum = 0, bar_heat = 0;
+    for (std::int32_t h = h0; h < h1; ++h) {
+      const std::int32_t b = bonds.half_bar[h];
+      const BarEval e = eval_bar(bv, b, penalty);
+      const bool first = bonds.bi[b] == static_cast<std::int32_t>(i);
+      fb += first ? e.f : -e.f;
+      tb += first ? e.t : -e.t;
+      eps_sum += e.strain;
+      bar_heat += e.heat;
+      if (first) bonds.damage[b] = e.damage;  // kept for the outputs
+    }
+    p.avg_strain[i] = h1 > h0 ? eps_sum / (h1 - h0) : 0.0;  // eq 4.42
+    s.heat_damage[i] = bar_heat;
+    if (p.fixed[i]) fb = tb = Vec3{};
+    p.fx[i] = fb.x; p.fy[i] = fb.y; p.fz[i] = fb.z;
+    p.tx[i] = tb.x; p.ty[i] = tb.y; p.tz[i] = tb.z;
+    p.stiffness[i] = s.bar_k[i];
+  }
+}
+
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s) {
   const std::size_t n = p.size();
@@ -332,72 +383,17 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
   }
 }
 
-void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
-  const std::size_t nb = bonds.bars();
-  if (s.bar_fx.size() != nb) s.resize_bars(nb);
-  // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
-  // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b) {
-    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
-    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-    const double l = norm(d);
-    const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
-    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
-    const double eps = TensionBar::strain(l, l0);          // eq 4.30
-    const double T = TensionBar::tension(V0, E, dmg, l, l0);
-    const Vec3 f = T > 0 ? d * (T / l) : Vec3{};           // on i; -f on j
-    const Quat ei = p.orientation(i);
-    const Quat ej = RotationalPenalty::aligned(ei, p.orientation(j));
-    const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
-    s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
-    s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
-    s.bar_strain[b] = eps;
-    const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
-    double heat = 0.0;
-    if (dd > 0) {
-      const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
-      heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
-    }
-    s.bar_heat[b] = heat;
-    bonds.damage[b] = dmg;
-  }
-  // Pass B, per particle: gather its bars (each particle writes only itself).
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
-    Vec3 f{}, t{};
-    double eps_sum = 0, heat = 0;
-    for (std::int32_t h = b0; h < b1; ++h) {
-      const std::int32_t b = bonds.half_bar[h];
-      const double sign = bonds.bi[b] == static_cast<std::int32_t>(i) ? 1.0 : -1.0;
-      f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
-      t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
-      eps_sum += s.bar_strain[b];
-      heat += s.bar_heat[b];
-    }
-    if (p.fixed[i]) f = t = Vec3{};
-    p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
-    p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
-    p.stiffness[i] = s.bar_k[i];
-    p.rot_stiffness[i] = s.bar_rk[i];
-    p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
-    s.heat_damage[i] = heat;
-  }
-}
-
-void init_bar_stiffness(const ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,
+void init_bar_stiffness(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,
                         ForceScratch& s) {
   const std::size_t n = p.size();
   s.bar_k.assign(n, 0.0);
-  s.bar_rk.assign(n, 0.0);
+  p.rot_stiffness.assign(n, 0.0);
   for (std::size_t b = 0; b < bonds.bars(); ++b) {
     const double k = TensionBar::stiffness(bonds.V0[b], bonds.E[b], bonds.l0[b]);
     const double kr = penalty.stiffness(bonds.V0[b], bonds.mu[b]);
     for (const std::int32_t i : {bonds.bi[b], bonds.bj[b]}) {
       s.bar_k[i] += k;
-      s.bar_rk[i] += kr;
+      p.rot_stiffness[i] += kr;
     }
   }
 }

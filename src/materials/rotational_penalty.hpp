@@ -11,7 +11,8 @@ struct RotationalPenalty {
   double kappa = 0.1;
 
   static Quat aligned(const Quat& ei, const Quat& ej) {
-    return ei.dot(ej) < 0 ? Quat{-ej.w, -ej.x, -ej.y, -ej.z} : ej;
+    const double s = ei.dot(ej) < 0 ? -1.0 : 1.0;  // a select, not a branch (vectorises)
+    return {s * ej.w, s * ej.x, s * ej.y, s * ej.z};
   }
   // Energy V0 phi of one bond.
   double energy(double V0, double mu, double d, const Quat& ei, const Quat& ej_raw) const {

@@ -166,7 +166,6 @@ void Simulation::initialize() {
   mobile_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) mobile_[i] = (!particles.fixed[i] && particles.body[i] < 0) ? 1 : 0;
   scratch.resize_particles(n);
-  scratch.resize_bars(bonds.bars());
   for (std::size_t i = 0; i < n; ++i) {
     scratch.reach[i] = std::max({particles.ax[i], particles.ay[i], particles.az[i]});
     const int b = particles.body[i];
@@ -400,43 +399,47 @@ void Simulation::kick_drift(double hk, double hd) {
   const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
   const double* __restrict iiz = p.inv_iz.data();
   const std::uint8_t* __restrict mobile = mobile_.data();
-  const std::int32_t* __restrict body = p.body.data();
+  const std::uint8_t* __restrict fixed = p.fixed.data();
+  const double* __restrict ax = p.ax.data(); const double* __restrict ay = p.ay.data(); const double* __restrict az = p.az.data();
+  double* __restrict a00 = scratch.a00.data(); double* __restrict a01 = scratch.a01.data();
+  double* __restrict a02 = scratch.a02.data(); double* __restrict a11 = scratch.a11.data();
+  double* __restrict a12 = scratch.a12.data(); double* __restrict a22 = scratch.a22.data();
+  double* __restrict wx = scratch.wx.data(); double* __restrict wy = scratch.wy.data(); double* __restrict wz = scratch.wz.data();
   double checksum = 0;  // NaN or infinity anywhere in the new positions shows here
-  // In chunks: the vectorised kick and drift of a chunk, then its shape matrices while the chunk is
-  // still in cache (the shape pass of step 4, ARCHITECTURE.md; body particles after sync_bodies).
-  constexpr std::size_t kChunk = 512;
-#pragma omp parallel for schedule(static) reduction(+ : checksum)
-  for (std::size_t c0 = 0; c0 < n; c0 += kChunk) {
-    const std::size_t c1 = std::min(n, c0 + kChunk);
-    double sum = 0;
-#pragma omp simd reduction(+ : sum)
-    for (std::size_t i = c0; i < c1; ++i) {
-      const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-      const double a = hk * on * inv_m[i];
-      vx[i] += a * fx[i];
-      vy[i] += a * fy[i];
-      vz[i] += a * fz[i];
-      // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
-      const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
-      const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-      const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
-      const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
-      const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
-      const double hkr = hk * on;
-      double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
-      const double hi = hd * on;
-      x[i] += hi * vx[i];
-      y[i] += hi * vy[i];
-      z[i] += hi * vz[i];
-      sum += x[i] + y[i] + z[i] + Lx + Ly + Lz;
-      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
-      rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
-      qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
-      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-    }
-    checksum += sum;
-    for (std::size_t i = c0; i < c1; ++i)
-      if (body[i] < 0) update_shape(p, i, scratch);
+  // With the new orientation at hand, the shape matrices and angular velocities (the shape pass
+  // of step 1, ARCHITECTURE.md; body particles get theirs again after sync_bodies, and the
+  // bodies' angular velocity in compute_forces).
+#pragma omp parallel for simd schedule(static) reduction(+ : checksum)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+    const double a = hk * on * inv_m[i];
+    vx[i] += a * fx[i];
+    vy[i] += a * fy[i];
+    vz[i] += a * fz[i];
+    // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
+    const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
+    const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
+    const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
+    const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
+    const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
+    const double hkr = hk * on;
+    double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
+    const double hi = hd * on;
+    x[i] += hi * vx[i];
+    y[i] += hi * vy[i];
+    z[i] += hi * vz[i];
+    checksum += x[i] + y[i] + z[i] + Lx + Ly + Lz;
+    double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
+    rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+    qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
+    lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+    const Mat3 R = rotation_matrix({qw_, qx_, qy_, qz_});
+    const ShapeMatrix A = shape_matrix(R, ax[i], ay[i], az[i]);
+    a00[i] = A.a00; a01[i] = A.a01; a02[i] = A.a02;
+    a11[i] = A.a11; a12[i] = A.a12; a22[i] = A.a22;
+    const Vec3 om = R * Vec3{Lx * iix[i], Ly * iiy[i], Lz * iiz[i]};  // omega = R (L_body * inv_I)
+    const bool f = fixed[i] != 0;
+    wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
   }
   for (auto& b : bodies) {
     b.velocity += b.force * (hk / b.mass);
