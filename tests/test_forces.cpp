@@ -48,8 +48,7 @@ TEST(EllipsoidOverlap, GradientsMatchFiniteDifferences) {
       const Vec3 n = dv / dist;
       const Vec3 inv_i{1 / (si.x * si.x), 1 / (si.y * si.y), 1 / (si.z * si.z)};
       const Vec3 inv_j{1 / (sj.x * sj.x), 1 / (sj.y * sj.y), 1 / (sj.z * sj.z)};
-      return pair_overlap(dv, dist, directional_radius(rotation_matrix(a), inv_i, n, dist),
-                          directional_radius(rotation_matrix(b), inv_j, n, dist));
+      return pair_overlap(dv, dist, directional_radius(a, inv_i, n, dist), directional_radius(b, inv_j, n, dist));
     };
     const PairOverlap po = overlap(d, qi, qj);
     if (po.volume <= 0) continue;
@@ -64,6 +63,27 @@ TEST(EllipsoidOverlap, GradientsMatchFiniteDifferences) {
                           overlap(d, qi, Quat::from_axis_angle(axis(k), -ha) * qj).volume) / (2 * ha);
       EXPECT_NEAR(po.grad_theta_j[k], fdj, 1e-6 * std::abs(po.area) * 0.01 + 1e-13);
     }
+  }
+}
+
+TEST(EllipsoidOverlap, DirectionalRadiusFromQuaternionMatchesMatrixFormAndSemiAxes) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Vec3 semi{0.011, 0.008, 0.006};
+  const Vec3 inv{1 / (semi.x * semi.x), 1 / (semi.y * semi.y), 1 / (semi.z * semi.z)};
+  for (int trial = 0; trial < 50; ++trial) {
+    const Quat q = random_quat(rng);
+    Vec3 n{u(rng), u(rng), u(rng)};
+    n = n / norm(n);
+    const DirectionalRadius a = directional_radius(q, inv, n, 0.013);
+    const DirectionalRadius b = directional_radius(rotation_matrix(q), inv, n, 0.013);
+    EXPECT_NEAR(a.r, b.r, 1e-14);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(a.grad_d[k], b.grad_d[k], 1e-12 * norm(b.grad_d) + 1e-18);
+      EXPECT_NEAR(a.grad_theta[k], b.grad_theta[k], 1e-12 * norm(b.grad_theta) + 1e-18);
+    }
+    // along a body axis (rotated into the world) the radius is that semi-axis
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(directional_radius(q, inv, rotate(q, axis(k)), 0.013).r, semi[k], 1e-15);
   }
 }
 

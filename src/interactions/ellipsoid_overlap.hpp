@@ -21,19 +21,31 @@ struct DirectionalRadius {
   Vec3 grad_theta;  // dr/dtheta for a world-frame rotation of this ellipsoid
 };
 
+namespace detail {
+// From an = A n and s = n^T A n: ds/dd = 2 (A n - s n)/dist, ds/dtheta = 2 (A n) x n,
+// dr/ds = -r^3 / 2.
+inline DirectionalRadius directional_radius_from(const Vec3& an, double s, const Vec3& n, double dist) {
+  DirectionalRadius out;
+  out.r = 1.0 / std::sqrt(s);
+  const double r3 = out.r * out.r * out.r;
+  out.grad_d = (an - n * s) * (-r3 / dist);
+  out.grad_theta = cross(an, n) * (-r3);
+  return out;
+}
+}  // namespace detail
+
 // R: body->world rotation, inv_sq: (1/a^2, 1/b^2, 1/c^2), n: unit line of centres, dist = |d|.
 inline DirectionalRadius directional_radius(const Mat3& R, const Vec3& inv_sq, const Vec3& n, double dist) {
   const Vec3 nb = R.transpose_times(n);
   const Vec3 anb{inv_sq.x * nb.x, inv_sq.y * nb.y, inv_sq.z * nb.z};
-  const double s = dot(nb, anb);
-  const Vec3 an = R * anb;
-  DirectionalRadius out;
-  out.r = 1.0 / std::sqrt(s);
-  const double r3 = out.r * out.r * out.r;
-  // ds/dd = 2 (A n - s n)/dist, ds/dtheta = 2 (A n) x n, dr/ds = -r^3 / 2.
-  out.grad_d = (an - n * s) * (-r3 / dist);
-  out.grad_theta = cross(an, n) * (-r3);
-  return out;
+  return detail::directional_radius_from(R * anb, dot(nb, anb), n, dist);
+}
+// The same from the orientation quaternion q (body->world) directly: n into the body frame and
+// A n back by two rotations, so no shape matrix has to be formed or stored.
+inline DirectionalRadius directional_radius(const Quat& q, const Vec3& inv_sq, const Vec3& n, double dist) {
+  const Vec3 nb = rotate(q.conj(), n);
+  const Vec3 anb{inv_sq.x * nb.x, inv_sq.y * nb.y, inv_sq.z * nb.z};
+  return detail::directional_radius_from(rotate(q, anb), dot(nb, anb), n, dist);
 }
 
 // A sphere's directional radius is its radius, with zero gradients.

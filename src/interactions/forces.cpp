@@ -16,8 +16,12 @@ namespace {
 // Every per-particle and per-bar double array of the scratch, in one place for sizing and for the
 // memory count (S is ForceScratch or const ForceScratch).
 template <class S>
+auto bar_arrays(S& s) {
+  return std::array{&s.bar_fx, &s.bar_fy, &s.bar_fz, &s.bar_tx, &s.bar_ty, &s.bar_tz, &s.bar_strain, &s.bar_heat};
+}
+template <class S>
 auto particle_arrays(S& s) {
-  return std::array{&s.a00, &s.a01, &s.a02, &s.a11, &s.a12, &s.a22, &s.reach, &s.inertial_mass,
+  return std::array{&s.inv_a2, &s.inv_b2, &s.inv_c2, &s.reach, &s.inertial_mass,
                     &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_friction, &s.heat_conduction,
                     &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k};
 }
@@ -30,46 +34,37 @@ void ForceScratch::resize_particles(std::size_t n) {
 std::size_t ForceScratch::bytes() const {
   std::size_t b = 0;
   for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
+  for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
   return b + contacts.capacity() * sizeof(std::int32_t) + slot_record.capacity() * sizeof(std::uint32_t);
+}
+
+void ForceScratch::resize_bars(std::size_t n) {
+  for (auto* v : bar_arrays(*this)) v->assign(n, 0.0);
 }
 
 void ForceScratch::resize_slots(std::size_t n) {
   slot_record.assign(n, kNoRecord);
 }
 
-void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s) {
-  const Mat3 R = rotation_matrix(p.orientation(i));
-  const ShapeMatrix A = shape_matrix(R, p.ax[i], p.ay[i], p.az[i]);
-  s.a00[i] = A.a00; s.a01[i] = A.a01; s.a02[i] = A.a02;
-  s.a11[i] = A.a11; s.a12[i] = A.a12; s.a22[i] = A.a22;
+void update_angular_velocity(const ParticleState& p, std::size_t i, ForceScratch& s) {
   if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
-    const Vec3 w = R * Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]};
+    const Vec3 w = rotate(p.orientation(i), Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]});
     s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
   } else if (p.fixed[i]) {
     s.wx[i] = s.wy[i] = s.wz[i] = 0;
   }
 }
 
-void update_shape_matrices(const ParticleState& p, ForceScratch& s) {
+void update_angular_velocities(const ParticleState& p, ForceScratch& s) {
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) update_shape(p, i, s);
+  for (std::size_t i = 0; i < n; ++i) update_angular_velocity(p, i, s);
 }
 
 namespace {
-// Directional radius from the precomputed shape matrix (same math as directional_radius()).
-inline DirectionalRadius dir_radius(const ForceScratch& s, std::size_t i, const Vec3& n, double dist) {
-  const Vec3 an{s.a00[i] * n.x + s.a01[i] * n.y + s.a02[i] * n.z, s.a01[i] * n.x + s.a11[i] * n.y + s.a12[i] * n.z,
-                s.a02[i] * n.x + s.a12[i] * n.y + s.a22[i] * n.z};
-  const double sq = dot(n, an);
-  DirectionalRadius out;
-  out.r = 1.0 / std::sqrt(sq);
-  const double r3 = out.r * out.r * out.r;
-  out.grad_d = (an - n * sq) * (-r3 / dist);
-  out.grad_theta = cross(an, n) * (-r3);
-  return out;
-}
+// Inverse squared semi-axes (1/a^2, 1/b^2, 1/c^2) of particle i, for its directional radius.
+inline Vec3 inverse_square_axes(const ForceScratch& s, std::size_t i) { return {s.inv_a2[i], s.inv_b2[i], s.inv_c2[i]}; }
 // Where a touching pair's friction acts: the plane of the lens circle, at lev_i from c_i and lev_j
 // from c_j along the unit line of centres n (r_i, r_j the directional radii of the overlap
 // model). Computed from j's row, n flips sign and the levers swap, so the contact point is the same.
@@ -149,6 +144,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       const int cnt = nl.count(i);
       double osum = 0;
       std::int32_t touching = 0;
+      const Quat qi = p.orientation(i);
+      const Vec3 inv_sq_i = inverse_square_axes(s, i);
       for (int k = 0; k < cnt; ++k) {
         const std::size_t slot = nl.slot(i, k);
         const std::int32_t j = row[k];
@@ -159,8 +156,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         if (dist2 >= reach * reach || dist2 <= 0) continue;
         const double dist = std::sqrt(dist2);
         const Vec3 nrm = d / dist;
-        const DirectionalRadius ri = dir_radius(s, i, nrm, dist);
-        const DirectionalRadius rj = dir_radius(s, j, nrm, dist);
+        const DirectionalRadius ri = directional_radius(qi, inv_sq_i, nrm, dist);
+        const DirectionalRadius rj = directional_radius(p.orientation(j), inverse_square_axes(s, j), nrm, dist);
         if (ri.r + rj.r <= dist) continue;
         const PairOverlap po = pair_overlap(d, dist, ri, rj);
         if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
@@ -187,65 +184,57 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
 }
 
-namespace {
-// The arrays a bar's evaluation reads.
-struct BarView {
-  const double* __restrict x; const double* __restrict y; const double* __restrict z;
-  const double* __restrict qw; const double* __restrict qx; const double* __restrict qy; const double* __restrict qz;
-  const double* __restrict damage; const double* __restrict dinc;
-  const std::int32_t* __restrict bi; const std::int32_t* __restrict bj;
-  const double* __restrict l0; const double* __restrict V0; const double* __restrict E; const double* __restrict mu;
-};
-// One bar b, always from its own end bi (so both its particles get bit-identical values and
-// f_j = -f_i exactly): tension (eq 4.36) and rotational penalty (eq 4.37) on bi, strain (eq 4.30),
-// and the heat each end receives from this step's damage increase (eq 4.40, eqs 4.48-4.49 with
-// zeta = 1/2). Branch-free: a slack bar has T = 0 (eq 4.32), and no damage increase gives dd = 0.
-struct BarEval {
-  Vec3 f, t;
-  double strain, heat, damage;
-};
-[[gnu::always_inline]] inline BarEval eval_bar(const BarView& v, std::int32_t b, const RotationalPenalty& penalty) {
-  const std::int32_t i = v.bi[b], j = v.bj[b];
-  const Vec3 d{v.x[j] - v.x[i], v.y[j] - v.y[i], v.z[j] - v.z[i]};
-  const double l = norm(d);
-  const double l0 = v.l0[b], V0 = v.V0[b], E = v.E[b], mu = v.mu[b];
-  const double dmg = 0.5 * (v.damage[i] + v.damage[j]);  // eq 4.31
-  const double T = TensionBar::tension(V0, E, dmg, l, l0);
-  const Quat ei{v.qw[i], v.qx[i], v.qy[i], v.qz[i]};
-  const Quat ej = RotationalPenalty::aligned(ei, Quat{v.qw[j], v.qx[j], v.qy[j], v.qz[j]});
-  const double dd = 0.5 * (v.dinc[i] + v.dinc[j]);
-  const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
-  return {d * (T / l), penalty.torque_on_i(V0, mu, dmg, ei, ej), TensionBar::strain(l, l0),
-          0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd, dmg};
-}
-}  // namespace
-
 void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
+  const std::size_t nb = bonds.bars();
+  if (s.bar_fx.size() != nb) s.resize_bars(nb);
+  // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
+  // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
+    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+    const double l = norm(d);
+    const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
+    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
+    const double eps = TensionBar::strain(l, l0);          // eq 4.30
+    const double T = TensionBar::tension(V0, E, dmg, l, l0);
+    const Vec3 f = T > 0 ? d * (T / l) : Vec3{};           // on i; -f on j
+    const Quat ei = p.orientation(i);
+    const Quat ej = RotationalPenalty::aligned(ei, p.orientation(j));
+    const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
+    s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
+    s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
+    s.bar_strain[b] = eps;
+    const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
+    double heat = 0.0;
+    if (dd > 0) {
+      const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
+      heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
+    }
+    s.bar_heat[b] = heat;
+    bonds.damage[b] = dmg;
+  }
+  // Pass B, per particle: gather its bars (each particle writes only itself).
   const std::size_t n = p.size();
-  const BarView bv{p.x.data(), p.y.data(), p.z.data(), p.qw.data(), p.qx.data(), p.qy.data(), p.qz.data(),
-                   p.damage.data(), s.damage_increment.data(), bonds.bi.data(), bonds.bj.data(),
-                   bonds.l0.data(), bonds.V0.data(), bonds.E.data(), bonds.mu.data()};
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t h0 = bonds.offset[i], h1 = bonds.offset[i + 1];
-    Vec3 fb{}, tb{};
-    double eps_sum = 0, bar_heat = 0;
-    for (std::int32_t h = h0; h < h1; ++h) {
+    const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
+    Vec3 f{}, t{};
+    double eps_sum = 0, heat = 0;
+    for (std::int32_t h = b0; h < b1; ++h) {
       const std::int32_t b = bonds.half_bar[h];
-      const BarEval e = eval_bar(bv, b, penalty);
-      const bool first = bonds.bi[b] == static_cast<std::int32_t>(i);
-      fb += first ? e.f : -e.f;
-      tb += first ? e.t : -e.t;
-      eps_sum += e.strain;
-      bar_heat += e.heat;
-      if (first) bonds.damage[b] = e.damage;  // kept for the outputs
+      const double sign = bonds.bi[b] == static_cast<std::int32_t>(i) ? 1.0 : -1.0;
+      f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
+      t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
+      eps_sum += s.bar_strain[b];
+      heat += s.bar_heat[b];
     }
-    p.avg_strain[i] = h1 > h0 ? eps_sum / (h1 - h0) : 0.0;  // eq 4.42
-    s.heat_damage[i] = bar_heat;
-    if (p.fixed[i]) fb = tb = Vec3{};
-    p.fx[i] = fb.x; p.fy[i] = fb.y; p.fz[i] = fb.z;
-    p.tx[i] = tb.x; p.ty[i] = tb.y; p.tz[i] = tb.z;
+    if (p.fixed[i]) f = t = Vec3{};
+    p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
+    p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
     p.stiffness[i] = s.bar_k[i];
+    p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
+    s.heat_damage[i] = heat;
   }
 }
 

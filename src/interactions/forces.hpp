@@ -16,7 +16,7 @@ namespace weft {
 
 // Per-step scratch that must not be reallocated in the time-step loop.
 struct ForceScratch {
-  std::vector<double> a00, a01, a02, a11, a12, a22;  // A = R diag(1/a^2) R^T per particle
+  std::vector<double> inv_a2, inv_b2, inv_c2;  // 1/a^2, 1/b^2, 1/c^2 of the body-frame semi-axes
   std::vector<double> reach;                          // max semi-axis
   std::vector<double> inertial_mass;                  // own mass, rigid body mass, or 0 (= infinite)
   std::vector<double> damage_increment;               // this step's damage increase per particle
@@ -25,6 +25,9 @@ struct ForceScratch {
   // Per particle: the undamaged translational stiffness of its bars (the time step bound; damage
   // only lowers it, so this is conservative). The rotational one is ParticleState::rot_stiffness.
   std::vector<double> bar_k;
+  // Per bar: force and torque on its first particle (minus on the second), strain and this
+  // step's damage heat per end. (Stored energies are computed on demand: bar_energies().)
+  std::vector<double> bar_fx, bar_fy, bar_fz, bar_tx, bar_ty, bar_tz, bar_strain, bar_heat;
   std::vector<double> wx, wy, wz;                     // world angular velocity (rigid body's for its particles)
   std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
@@ -61,6 +64,7 @@ struct ForceScratch {
     return r ? r->ov : 0.0;
   }
   void resize_particles(std::size_t n);
+  void resize_bars(std::size_t n);
   std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);
   std::size_t slots() const { return slot_record.size(); }
@@ -77,23 +81,12 @@ struct ContactLaw {
   double conductivity = 0.0;
 };
 
-// Orientation-dependent shape matrices and the free particles' world angular velocities
-// (R (L_body * inv_I)), once per step. Rigid bodies' particles get their body's angular velocity
-// from the caller (Simulation::compute_forces); fixed particles have none.
-void update_shape_matrices(const ParticleState& p, ForceScratch& s);
-// The same for one particle (the integrator calls it right after moving the particle).
-void update_shape(const ParticleState& p, std::size_t i, ForceScratch& s);
-// The shape matrix of an ellipsoid with rotation R and semi-axes a, b, c (the six entries of the
-// symmetric A = R diag(1/a^2, 1/b^2, 1/c^2) R^T: the surface is x^T A x = 1 about the centre,
-// R from the Euler parameters of eqs 4.21-4.24).
-struct ShapeMatrix {
-  double a00, a01, a02, a11, a12, a22;
-};
-inline ShapeMatrix shape_matrix(const Mat3& R, double a, double b, double c) {
-  const double ia = 1.0 / (a * a), ib = 1.0 / (b * b), ic = 1.0 / (c * c);
-  auto A = [&](int r, int k) { return R.m[r][0] * ia * R.m[k][0] + R.m[r][1] * ib * R.m[k][1] + R.m[r][2] * ic * R.m[k][2]; };
-  return {A(0, 0), A(0, 1), A(0, 2), A(1, 1), A(1, 2), A(2, 2)};
-}
+// The free particles' world angular velocities R (L_body * inv_I). Rigid bodies' particles get
+// their body's angular velocity from the caller (Simulation::compute_forces); fixed particles
+// have none. (The integrator computes the same in its own loop, Simulation::kick_drift.) The
+// overlap pass takes each ellipsoid's shape from its quaternion directly (directional_radius).
+void update_angular_velocities(const ParticleState& p, ForceScratch& s);
+void update_angular_velocity(const ParticleState& p, std::size_t i, ForceScratch& s);
 // Pass 1: overlaps of every listed pair, and each particle's current volume (model.md):
 //   V_i = V_free_i - share * sum_j O_ij.
 // With materials given, each particle's compression work, pressure and bulk stiffness follow at
@@ -106,11 +99,11 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
 void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s);
 // The bulk stiffness alone, for every particle (initial state).
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s);
-// Bars, once per particle (each particle writes only itself): tension (eq 4.36), rotational
-// penalty (eq 4.37), average strain (eq 4.42), and the heat released by this step's damage
-// increase (eqs 4.40, 4.48, 4.49, zeta = 1/2). Each bar is evaluated by both its particles, from
-// its own first end, so f_j = -f_i exactly. Assigns (not adds) each particle's force, torque and
-// stiffness, so it runs first; fixed particles get their bars' strain and heat, and no force.
+// Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
+// released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2). Pass A evaluates
+// each bar once; pass B gathers each particle's bars and assigns (not adds) its
+// force, torque and stiffness, so it runs first; fixed particles get their bars' strain and heat,
+// and no force.
 void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
 // Pass 2: contact forces and torques from the pressures, F_i = share (P_i + P_j) dO/dc_j, plus the
 // pairwise viscosity and the contact friction (eqs 5.30-5.42, with its torques r_c x f); adds to

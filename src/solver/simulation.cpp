@@ -166,8 +166,12 @@ void Simulation::initialize() {
   mobile_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) mobile_[i] = (!particles.fixed[i] && particles.body[i] < 0) ? 1 : 0;
   scratch.resize_particles(n);
+  scratch.resize_bars(bonds.bars());
   for (std::size_t i = 0; i < n; ++i) {
     scratch.reach[i] = std::max({particles.ax[i], particles.ay[i], particles.az[i]});
+    scratch.inv_a2[i] = 1.0 / (particles.ax[i] * particles.ax[i]);
+    scratch.inv_b2[i] = 1.0 / (particles.ay[i] * particles.ay[i]);
+    scratch.inv_c2[i] = 1.0 / (particles.az[i] * particles.az[i]);
     const int b = particles.body[i];
     scratch.inertial_mass[i] = particles.fixed[i] ? 0.0 : (b >= 0 ? bodies[b].mass : particles.mass[i]);
     // Whether the particle turns on its own at its contacts (friction's compliance): free
@@ -206,7 +210,7 @@ void Simulation::initialize() {
   neighbors.build(particles, bonds, scratch.reach);
   scratch.resize_slots(neighbors.slots());
   // The as-woven state is stress free: reference volumes from the initial overlaps (model.md).
-  update_shape_matrices(particles, scratch);
+  update_angular_velocities(particles, scratch);
   compute_overlaps(particles, neighbors, params.contact, scratch);
   for (std::size_t i = 0; i < n; ++i) {
     particles.vol_ref[i] = particles.vol[i];
@@ -400,15 +404,10 @@ void Simulation::kick_drift(double hk, double hd) {
   const double* __restrict iiz = p.inv_iz.data();
   const std::uint8_t* __restrict mobile = mobile_.data();
   const std::uint8_t* __restrict fixed = p.fixed.data();
-  const double* __restrict ax = p.ax.data(); const double* __restrict ay = p.ay.data(); const double* __restrict az = p.az.data();
-  double* __restrict a00 = scratch.a00.data(); double* __restrict a01 = scratch.a01.data();
-  double* __restrict a02 = scratch.a02.data(); double* __restrict a11 = scratch.a11.data();
-  double* __restrict a12 = scratch.a12.data(); double* __restrict a22 = scratch.a22.data();
   double* __restrict wx = scratch.wx.data(); double* __restrict wy = scratch.wy.data(); double* __restrict wz = scratch.wz.data();
   double checksum = 0;  // NaN or infinity anywhere in the new positions shows here
-  // With the new orientation at hand, the shape matrices and angular velocities (the shape pass
-  // of step 1, ARCHITECTURE.md; body particles get theirs again after sync_bodies, and the
-  // bodies' angular velocity in compute_forces).
+  // With the new orientation at hand, the world angular velocities (body particles get their
+  // body's in compute_forces).
 #pragma omp parallel for simd schedule(static) reduction(+ : checksum)
   for (std::size_t i = 0; i < n; ++i) {
     const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
@@ -433,11 +432,7 @@ void Simulation::kick_drift(double hk, double hd) {
     rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
     qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
     lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-    const Mat3 R = rotation_matrix({qw_, qx_, qy_, qz_});
-    const ShapeMatrix A = shape_matrix(R, ax[i], ay[i], az[i]);
-    a00[i] = A.a00; a01[i] = A.a01; a02[i] = A.a02;
-    a11[i] = A.a11; a12[i] = A.a12; a22[i] = A.a22;
-    const Vec3 om = R * Vec3{Lx * iix[i], Ly * iiy[i], Lz * iiz[i]};  // omega = R (L_body * inv_I)
+    const Vec3 om = rotate({qw_, qx_, qy_, qz_}, Vec3{Lx * iix[i], Ly * iiy[i], Lz * iiz[i]});  // omega = R (L_body * inv_I)
     const bool f = fixed[i] != 0;
     wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
   }
@@ -451,10 +446,6 @@ void Simulation::kick_drift(double hk, double hd) {
   }
   state_finite_ = std::isfinite(checksum);
   sync_bodies();
-  for (const auto& b : bodies) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = b.first; i < b.first + b.count; ++i) update_shape(p, i, scratch);
-  }
 }
 
 void Simulation::sync_bodies() {
@@ -503,7 +494,7 @@ void Simulation::after_restore() { rebuild_neighbors(); }
 
 void Simulation::recompute() {
   rebuild_neighbors();
-  update_shape_matrices(particles, scratch);
+  update_angular_velocities(particles, scratch);
   compute_overlaps(particles, neighbors, params.contact, scratch, &materials);
   compute_forces();
 }
