@@ -1,5 +1,8 @@
 #include "interactions/bond_table.hpp"
 
+#include <algorithm>
+#include <numeric>
+
 namespace weft {
 
 void BondTable::finalize(std::size_t n) {
@@ -16,6 +19,19 @@ void BondTable::finalize(std::size_t n) {
     half_partner[fill[bi[b]]] = bj[b]; half_bar[fill[bi[b]]++] = static_cast<std::int32_t>(b);
     half_partner[fill[bj[b]]] = bi[b]; half_bar[fill[bj[b]]++] = static_cast<std::int32_t>(b);
   }
+}
+
+void BondTable::sort_by_particle() {
+  const std::size_t nb = bars();
+  std::vector<std::int32_t> order(nb);
+  std::iota(order.begin(), order.end(), 0);
+  auto key = [&](std::int32_t b) { return std::pair{std::min(bi[b], bj[b]), std::max(bi[b], bj[b])}; };
+  std::stable_sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) { return key(a) < key(b); });
+  auto apply = [&](auto& v) {
+    auto old = v;
+    for (std::size_t k = 0; k < nb; ++k) v[k] = old[order[k]];
+  };
+  apply(bi); apply(bj); apply(l0); apply(V0); apply(E); apply(mu); apply(damage);
 }
 
 }  // namespace weft

@@ -29,6 +29,9 @@ struct BondTable {
   }
   // Build the CSR view for n particles.
   void finalize(std::size_t n);
+  // Order the bars by their lower particle index (then the higher), so the bar loops walk the
+  // particle arrays, and each particle's gather walks the per-bar arrays, nearly in order.
+  void sort_by_particle();
   bool bonded(std::int32_t i, std::int32_t j) const {
     for (std::int32_t k = offset[i]; k < offset[i + 1]; ++k)
       if (half_partner[k] == j) return true;

@@ -119,7 +119,8 @@ Simulation::Simulation(const Scenario& s) {
 
 // Orders the free particles (those before the first rigid body) along a Morton curve of cells
 // about one particle across, so particles near in space are near in memory: the contact loops then
-// read their neighbours from cache. Bars and bodies are renumbered to match.
+// read their neighbours from cache. Bars and bodies are renumbered to match, and the bars put in
+// the particles' order.
 void Simulation::sort_particles_spatially() {
   auto& p = particles;
   std::size_t nfree = p.size();
@@ -158,6 +159,7 @@ void Simulation::sort_particles_spatially() {
     bonds.bi[b] = where[bonds.bi[b]];
     bonds.bj[b] = where[bonds.bj[b]];
   }
+  bonds.sort_by_particle();
 }
 
 void Simulation::initialize() {
