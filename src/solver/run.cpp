@@ -75,6 +75,7 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
 
 nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, RunState& st, bool resumed) {
   const auto t_start = clock_type::now();
+  const long steps_at_start = sim.steps();  // a resumed run: its phase times count this process only
   SnapshotSeries snapshots(opt.out_dir.empty() ? "" : opt.out_dir + "/" + snapshot_folder, s.output.snapshot_interval_us,
                            resumed ? sim.time() : -1.0);
   if (!resumed) snapshots.maybe_write(sim);  // t = 0, then every interval (docs/visualisation.md)
@@ -208,6 +209,12 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["threads"] = st.threads;
   out["ns_per_particle_step"] =
       sim.steps() > 0 ? wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
+  {  // where the step's time went (this process's steps; docs/performance.md names the parts)
+    nlohmann::json phases = nlohmann::json::object();
+    const double per = static_cast<double>(sim.particles.size()) * static_cast<double>(std::max(1L, sim.steps() - steps_at_start));
+    for (int ph = 0; ph < PhaseTimes::count; ++ph) phases[PhaseTimes::names[ph]] = sim.phase_times().seconds[ph] * 1e9 / per;
+    out["phase_ns_per_particle_step"] = phases;
+  }
   if (snapshots.active()) out["snapshots"] = snapshots.summary();
   if (checkpoints) out["checkpoints"] = {{"written", checkpoint_count}, {"seconds", checkpoint_seconds}};
   out["neighbor_list_builds"] = sim.neighbors.builds();
@@ -285,7 +292,7 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
 bool is_timing_key(const std::string& key) {
   // neighbour-list builds count the list's history (a resumed run rebuilds it), not the physics
   return key == "wall_seconds" || key == "ns_per_particle_step" || key == "neighbor_list_builds" || key == "snapshots" ||
-         key == "checkpoints";
+         key == "checkpoints" || key == "phase_ns_per_particle_step";
 }
 
 nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
