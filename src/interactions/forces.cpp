@@ -72,19 +72,22 @@ struct ContactPoint {
   Vec3 n, rci, rcj;  // unit i -> j; levers from c_i and from c_j to the contact point
   double dist = 0;
 };
-inline ContactPoint contact_point(const ParticleState& p, const ForceScratch& s, std::size_t i, std::size_t j,
-                                  std::size_t slot) {
+// From the separation d = c_j - c_i and its length (already at hand in the contact pass).
+inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch::PairRecord& rec) {
   ContactPoint c;
-  const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - Vec3{p.x[i], p.y[i], p.z[i]};
-  c.dist = std::sqrt(dot(d, d));
+  c.dist = dist;
   c.n = d / c.dist;
-  const ForceScratch::PairRecord& rec = *s.record(slot);
   const double ri = rec.rdi, rj = rec.rdj, d2 = c.dist * c.dist;
   const double lev_i = (d2 + ri * ri - rj * rj) / (2.0 * c.dist);
   const double lev_j = (d2 + rj * rj - ri * ri) / (2.0 * c.dist);
   c.rci = c.n * lev_i;
   c.rcj = c.n * (-lev_j);
   return c;
+}
+inline ContactPoint contact_point(const ParticleState& p, const ForceScratch& s, std::size_t i, std::size_t j,
+                                  std::size_t slot) {
+  const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - Vec3{p.x[i], p.y[i], p.z[i]};
+  return contact_point(d, std::sqrt(dot(d, d)), *s.record(slot));
 }
 // Slip of i relative to j at the contact point, for the given velocities (eqs 5.38-5.40 with the
 // rotational velocities at the contact point).
@@ -286,11 +289,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       const double kc = w * w * (ki + kj) * A * A + peff * 2.0 * units::pi * ps.reff;
       stiff += kc;
       const Vec3 vj{p.vx[j], p.vy[j], p.vz[j]};
+      const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - xi_pos;  // separation and distance, once per pair
+      const double dist = std::sqrt(dot(d, d));
       // Pairwise artificial viscosity in compression: c = 2 zeta sqrt(k m_red), only while the
       // pair closes; its work becomes heat shared by the pair.
       if (law.damping_ratio > 0) {
-        const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - xi_pos;
-        const Vec3 nrm = d / std::sqrt(dot(d, d));
+        const Vec3 nrm = d / dist;
         const double vn = dot(vj - vi, nrm);
         if (vn < 0) {
           const double m1 = s.inertial_mass[i], m2 = s.inertial_mass[j];
@@ -301,8 +305,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         }
       }
       if (law.conductivity > 0 && !p.fixed[j]) {
-        const Vec3 dd = Vec3{p.x[j], p.y[j], p.z[j]} - xi_pos;
-        conducted += law.conductivity * A / std::sqrt(dot(dd, dd)) * (p.temperature[j] - p.temperature[i]) * dt;
+        conducted += law.conductivity * A / dist * (p.temperature[j] - p.temperature[i]) * dt;
       }
       // Contact friction (eqs 5.30-5.42). Every quantity below is symmetric in (i, j) or flips
       // sign exactly with n, so j's row computes exactly minus this force.
@@ -310,7 +313,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       const double tau0 = 0.5 * (mi.bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
       const double tau = fr.shear_stress(peff, tau0);
       if (!(tau > 0)) continue;
-      const ContactPoint cp = contact_point(p, s, i, j, slot);
+      const ContactPoint cp = contact_point(d, dist, ps);
       const Vec3 vt = contact_slip(cp, vi, wi, vj, Vec3{s.wx[j], s.wy[j], s.wz[j]});
       const double vt_norm = norm(vt);
       if (!(vt_norm > 0)) continue;
