@@ -1,16 +1,42 @@
 #!/usr/bin/env bash
 # The scaling table of docs/performance.md: `weft bench` for 1 and 2 threads and 1, 2 and 4 layers,
 # printed as a markdown table (ns per particle-step, wall time, particles, neighbour builds, memory).
-#   bash bench/scaling.sh [STEPS=300]
+# Each row is the fastest of REPEAT runs: the 2-core VM's speed varies by 15-30 % from minute to
+# minute, and the minimum is the least disturbed. With WEFT_BASE set to a second binary, both run
+# in turn (base, then weft, REPEAT times) and the table gets a column for each: a comparison of two
+# builds under the same conditions.
+#   bash bench/scaling.sh [STEPS=300] [REPEAT=3]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 weft="${WEFT:-$root/build/weft}"
+base="${WEFT_BASE:-}"
 steps="${1:-300}"
-echo "| layers | particles | threads | ns / particle-step | wall (s) | neighbour builds | bytes / particle |"
-echo "|---|---|---|---|---|---|---|"
+repeat="${2:-3}"
+run() {  # binary layers threads -> "ns wall particles builds bytes"
+  OMP_WAIT_POLICY=passive "$1" bench --threads "$3" --layers "$2" --steps "$steps" --json |
+    python3 -c "import json,sys; d=json.load(sys.stdin); print(d['ns_per_particle_step'], d['wall_seconds'], d['particles'], d['neighbor_list_builds'], round(d['bytes_per_particle']))"
+}
+best() { sort -g | head -1; }
+if [ -n "$base" ]; then
+  echo "| layers | particles | threads | base ns / particle-step | ns / particle-step | base bytes / particle | bytes / particle |"
+  echo "|---|---|---|---|---|---|---|"
+else
+  echo "| layers | particles | threads | ns / particle-step | wall (s) | neighbour builds | bytes / particle |"
+  echo "|---|---|---|---|---|---|---|"
+fi
 for layers in 1 2 4; do
   for threads in 1 2; do
-    OMP_WAIT_POLICY=passive "$weft" bench --threads "$threads" --layers "$layers" --steps "$steps" --json |
-      python3 -c "import json,sys; d=json.load(sys.stdin); print(f\"| $layers | {d['particles']} | $threads | {d['ns_per_particle_step']:.1f} | {d['wall_seconds']:.2f} | {d['neighbor_list_builds']} | {d['bytes_per_particle']:.0f} |\")"
+    new_runs=""; base_runs=""
+    for _ in $(seq "$repeat"); do
+      [ -n "$base" ] && base_runs+="$(run "$base" "$layers" "$threads")"$'\n'
+      new_runs+="$(run "$weft" "$layers" "$threads")"$'\n'
+    done
+    read -r ns wall n builds bytes <<< "$(printf '%s' "$new_runs" | best)"
+    if [ -n "$base" ]; then
+      read -r bns _ _ _ bbytes <<< "$(printf '%s' "$base_runs" | best)"
+      printf '| %d | %d | %d | %.1f | %.1f | %d | %d |\n' "$layers" "$n" "$threads" "$bns" "$ns" "$bbytes" "$bytes"
+    else
+      printf '| %d | %d | %d | %.1f | %.2f | %d | %d |\n' "$layers" "$n" "$threads" "$ns" "$wall" "$builds" "$bytes"
+    fi
   done
 done
