@@ -11,7 +11,7 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 # sqrt without errno: lets the compiler keep it inline and vectorise the particle loops
 add_compile_options(-fno-math-errno)
 # On by default: weft is built from source on the machine that runs it, and the wide vectors and
-# FMA of -march=native make the step 20-25 % cheaper (docs/performance.md). Results then differ
+# FMA of -march=native make the step 15-25 % cheaper (docs/performance.md). Results then differ
 # from a portable build at the rounding level; turn it off for a binary to copy elsewhere.
 option(WEFT_NATIVE "Tune for the build machine (-march=native)" ON)
 option(WEFT_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)

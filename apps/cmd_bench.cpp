@@ -8,6 +8,7 @@
 #include <chrono>
 #include <omp.h>
 #include "io/scenario.hpp"
+#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 
 namespace weft::cli {
@@ -55,9 +56,7 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
             {"overlapping_pairs_per_particle", static_cast<double>(overlapping) / sim.particles.size()},
             {"longest_row", sim.neighbors.longest_row()},
             {"bytes_per_particle", bytes / sim.particles.size()}};
-  json phases = json::object();
-  for (int ph = 0; ph < PhaseTimes::count; ++ph)
-    phases[PhaseTimes::names[ph]] = sim.phase_times().seconds[ph] * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
+  const json phases = phase_profile(sim, steps);
   j["phase_ns_per_particle_step"] = phases;
   if (as_json) std::cout << j.dump(2) << "\n";
   else fmt::print("bench: {} particles x {} steps on {} threads: {:.1f} ns per particle-step ({:.2f} s)\n",

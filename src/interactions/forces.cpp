@@ -47,19 +47,18 @@ void ForceScratch::resize_slots(std::size_t n) {
   slot_record.assign(n, kNoRecord);
 }
 
-void update_angular_velocity(const ParticleState& p, std::size_t i, ForceScratch& s) {
-  if (!p.fixed[i] && p.body[i] < 0) {  // omega = R (L_body * inv_I)
-    const Vec3 w = rotate(p.orientation(i), Vec3{p.lx[i] * p.inv_ix[i], p.ly[i] * p.inv_iy[i], p.lz[i] * p.inv_iz[i]});
-    s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
-  } else if (p.fixed[i]) {
-    s.wx[i] = s.wy[i] = s.wz[i] = 0;
-  }
-}
-
 void update_angular_velocities(const ParticleState& p, ForceScratch& s) {
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) update_angular_velocity(p, i, s);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!p.fixed[i] && p.body[i] < 0) {
+      const Vec3 w = world_angular_velocity(p.orientation(i), {p.lx[i], p.ly[i], p.lz[i]},
+                                            {p.inv_ix[i], p.inv_iy[i], p.inv_iz[i]});
+      s.wx[i] = w.x; s.wy[i] = w.y; s.wz[i] = w.z;
+    } else if (p.fixed[i]) {
+      s.wx[i] = s.wy[i] = s.wz[i] = 0;
+    }
+  }
 }
 
 namespace {
@@ -185,60 +184,6 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     }
   }
   if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
-}
-
-void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
-  const std::size_t nb = bonds.bars();
-  if (s.bar_fx.size() != nb) s.resize_bars(nb);
-  // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
-  // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b) {
-    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
-    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-    const double l = norm(d);
-    const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
-    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
-    const double eps = TensionBar::strain(l, l0);          // eq 4.30
-    const double T = TensionBar::tension(V0, E, dmg, l, l0);
-    const Vec3 f = T > 0 ? d * (T / l) : Vec3{};           // on i; -f on j
-    const Quat ei = p.orientation(i);
-    const Quat ej = RotationalPenalty::aligned(ei, p.orientation(j));
-    const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
-    s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
-    s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
-    s.bar_strain[b] = eps;
-    const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
-    double heat = 0.0;
-    if (dd > 0) {
-      const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
-      heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
-    }
-    s.bar_heat[b] = heat;
-    bonds.damage[b] = dmg;
-  }
-  // Pass B, per particle: gather its bars (each particle writes only itself).
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
-    Vec3 f{}, t{};
-    double eps_sum = 0, heat = 0;
-    for (std::int32_t h = b0; h < b1; ++h) {
-      const std::int32_t b = bonds.half_bar[h];
-      const double sign = bonds.bi[b] == static_cast<std::int32_t>(i) ? 1.0 : -1.0;
-      f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
-      t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
-      eps_sum += s.bar_strain[b];
-      heat += s.bar_heat[b];
-    }
-    if (p.fixed[i]) f = t = Vec3{};
-    p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
-    p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
-    p.stiffness[i] = s.bar_k[i];
-    p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
-    s.heat_damage[i] = heat;
-  }
 }
 
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
@@ -372,6 +317,60 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
       heat += (p.fixed[j] ? 1.0 : 0.5) * D;
     }
     s.heat_friction[i] = heat;
+  }
+}
+
+void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
+  const std::size_t nb = bonds.bars();
+  if (s.bar_fx.size() != nb) s.resize_bars(nb);
+  // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
+  // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
+    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+    const double l = norm(d);
+    const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
+    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
+    const double eps = TensionBar::strain(l, l0);          // eq 4.30
+    const double T = TensionBar::tension(V0, E, dmg, l, l0);
+    const Vec3 f = T > 0 ? d * (T / l) : Vec3{};           // on i; -f on j
+    const Quat ei = p.orientation(i);
+    const Quat ej = RotationalPenalty::aligned(ei, p.orientation(j));
+    const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
+    s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
+    s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
+    s.bar_strain[b] = eps;
+    const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
+    double heat = 0.0;
+    if (dd > 0) {
+      const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
+      heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
+    }
+    s.bar_heat[b] = heat;
+    bonds.damage[b] = dmg;
+  }
+  // Pass B, per particle: gather its bars (each particle writes only itself).
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
+    Vec3 f{}, t{};
+    double eps_sum = 0, heat = 0;
+    for (std::int32_t h = b0; h < b1; ++h) {
+      const std::int32_t b = bonds.half_bar[h];
+      const double sign = bonds.bi[b] == static_cast<std::int32_t>(i) ? 1.0 : -1.0;
+      f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
+      t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
+      eps_sum += s.bar_strain[b];
+      heat += s.bar_heat[b];
+    }
+    if (p.fixed[i]) f = t = Vec3{};
+    p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
+    p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
+    p.stiffness[i] = s.bar_k[i];
+    p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
+    s.heat_damage[i] = heat;
   }
 }
 

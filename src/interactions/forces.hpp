@@ -22,12 +22,12 @@ struct ForceScratch {
   std::vector<double> damage_increment;               // this step's damage increase per particle
   std::vector<double> heat_damage, heat_viscous, heat_friction;  // this step's heat per particle
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
-  // Per particle: the undamaged translational stiffness of its bars (the time step bound; damage
-  // only lowers it, so this is conservative). The rotational one is ParticleState::rot_stiffness.
-  std::vector<double> bar_k;
   // Per bar: force and torque on its first particle (minus on the second), strain and this
   // step's damage heat per end. (Stored energies are computed on demand: bar_energies().)
   std::vector<double> bar_fx, bar_fy, bar_fz, bar_tx, bar_ty, bar_tz, bar_strain, bar_heat;
+  // Per particle: the undamaged translational stiffness of its bars (the time step bound; damage
+  // only lowers it, so this is conservative). The rotational one is ParticleState::rot_stiffness.
+  std::vector<double> bar_k;
   std::vector<double> wx, wy, wz;                     // world angular velocity (rigid body's for its particles)
   std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
@@ -64,10 +64,10 @@ struct ForceScratch {
     return r ? r->ov : 0.0;
   }
   void resize_particles(std::size_t n);
-  void resize_bars(std::size_t n);
   std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);
   std::size_t slots() const { return slot_record.size(); }
+  void resize_bars(std::size_t n);
 };
 
 struct ContactLaw {
@@ -81,12 +81,16 @@ struct ContactLaw {
   double conductivity = 0.0;
 };
 
-// The free particles' world angular velocities R (L_body * inv_I). Rigid bodies' particles get
-// their body's angular velocity from the caller (Simulation::compute_forces); fixed particles
-// have none. (The integrator computes the same in its own loop, Simulation::kick_drift.) The
-// overlap pass takes each ellipsoid's shape from its quaternion directly (directional_radius).
+// World angular velocity R (L_body * inv_I) of a particle turning on its own, from its orientation
+// and body-frame angular momentum.
+inline Vec3 world_angular_velocity(const Quat& q, const Vec3& L_body, const Vec3& inv_inertia) {
+  return rotate(q, Vec3{L_body.x * inv_inertia.x, L_body.y * inv_inertia.y, L_body.z * inv_inertia.z});
+}
+// The free particles' world angular velocities (the integrator computes them in its own loop,
+// Simulation::kick_drift). Rigid bodies' particles get their body's angular velocity from the
+// caller (Simulation::compute_forces); fixed particles have none. The overlap pass takes each
+// ellipsoid's shape from its quaternion directly (directional_radius).
 void update_angular_velocities(const ParticleState& p, ForceScratch& s);
-void update_angular_velocity(const ParticleState& p, std::size_t i, ForceScratch& s);
 // Pass 1: overlaps of every listed pair, and each particle's current volume (model.md):
 //   V_i = V_free_i - share * sum_j O_ij.
 // With materials given, each particle's compression work, pressure and bulk stiffness follow at
@@ -99,12 +103,6 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
 void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s);
 // The bulk stiffness alone, for every particle (initial state).
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s);
-// Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
-// released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2). Pass A evaluates
-// each bar once; pass B gathers each particle's bars and assigns (not adds) its
-// force, torque and stiffness, so it runs first; fixed particles get their bars' strain and heat,
-// and no force.
-void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
 // Pass 2: contact forces and torques from the pressures, F_i = share (P_i + P_j) dO/dc_j, plus the
 // pairwise viscosity and the contact friction (eqs 5.30-5.42, with its torques r_c x f); adds to
 // p.fx..p.tz and the per-particle stiffness, sets this step's viscous heat and each slot's
@@ -118,6 +116,10 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
 // exactly, so v(n+1) is the mean velocity of the coming step and this is the work the force does.
 // The ledger then closes.
 void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s);
+// Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
+// released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2).
+// Pass B assigns (not adds) each particle's force, torque and stiffness, so it runs first.
+void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
 // Once, after the bars exist: each particle's undamaged bar stiffness (s.bar_k, p.rot_stiffness).
 void init_bar_stiffness(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,
                         ForceScratch& s);

@@ -209,12 +209,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["threads"] = st.threads;
   out["ns_per_particle_step"] =
       sim.steps() > 0 ? wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
-  {  // where the step's time went (this process's steps; docs/performance.md names the parts)
-    nlohmann::json phases = nlohmann::json::object();
-    const double per = static_cast<double>(sim.particles.size()) * static_cast<double>(std::max(1L, sim.steps() - steps_at_start));
-    for (int ph = 0; ph < PhaseTimes::count; ++ph) phases[PhaseTimes::names[ph]] = sim.phase_times().seconds[ph] * 1e9 / per;
-    out["phase_ns_per_particle_step"] = phases;
-  }
+  out["phase_ns_per_particle_step"] = phase_profile(sim, sim.steps() - steps_at_start);  // this process's steps
   if (snapshots.active()) out["snapshots"] = snapshots.summary();
   if (checkpoints) out["checkpoints"] = {{"written", checkpoint_count}, {"seconds", checkpoint_seconds}};
   out["neighbor_list_builds"] = sim.neighbors.builds();
@@ -288,6 +283,13 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
     }
 }
 }  // namespace
+
+nlohmann::json phase_profile(const Simulation& sim, long steps) {
+  nlohmann::json phases = nlohmann::json::object();
+  const double per = static_cast<double>(sim.particles.size()) * static_cast<double>(std::max(1L, steps));
+  for (int ph = 0; ph < PhaseTimes::count; ++ph) phases[PhaseTimes::names[ph]] = sim.phase_times().seconds[ph] * 1e9 / per;
+  return phases;
+}
 
 bool is_timing_key(const std::string& key) {
   // neighbour-list builds count the list's history (a resumed run rebuilds it), not the physics

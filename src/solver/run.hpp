@@ -33,6 +33,11 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt);
 // undecided run extended); the checkpoint and scenario.resolved.toml then record the new one.
 nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt);
 
+// The wall time of each part of the time step (PhaseTimes) in ns per particle-step, over the
+// `steps` steps whose times sim.phase_times() holds: `phase_ns_per_particle_step` of summary.json
+// and of `weft bench --json`.
+nlohmann::json phase_profile(const Simulation& sim, long steps);
+
 // Keys of summary.json that measure the machine rather than the physics (excluded when comparing
 // a resumed run with an uninterrupted one).
 bool is_timing_key(const std::string& key);

@@ -434,7 +434,7 @@ void Simulation::kick_drift(double hk, double hd) {
     rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
     qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
     lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-    const Vec3 om = rotate({qw_, qx_, qy_, qz_}, Vec3{Lx * iix[i], Ly * iiy[i], Lz * iiz[i]});  // omega = R (L_body * inv_I)
+    const Vec3 om = world_angular_velocity({qw_, qx_, qy_, qz_}, {Lx, Ly, Lz}, {iix[i], iiy[i], iiz[i]});
     const bool f = fixed[i] != 0;
     wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
   }
