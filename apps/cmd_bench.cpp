@@ -37,8 +37,7 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) sim.step();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::size_t overlapping = 0;
-  for (std::size_t k = 0; k < sim.scratch.slots(); ++k) overlapping += sim.scratch.overlap(k) > 0 ? 1 : 0;
+  const std::size_t overlapping = 2 * sim.scratch.touching_pairs();  // each pair in both particles' counts
   const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
   const std::string workload = fmt::format(
       "style706, {} layer(s), {}x{} cm clamped on two edges, fsp_22 (chisel FSP) at 300 m/s in contact, full physics",

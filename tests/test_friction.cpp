@@ -124,8 +124,9 @@ struct Slider {
 TEST(ContactFriction, BlockStopsWhereTheClosedFormSays) {
   Slider s;
   s.build(false);
-  ASSERT_GT(s.sim.scratch.overlap(s.sim.neighbors.slot(1, 0)), 0);
-  const double A = s.sim.scratch.record(s.sim.neighbors.slot(1, 0))->area;
+  ASSERT_EQ(s.sim.scratch.pair_count[1], 1);
+  ASSERT_GT(s.sim.scratch.pair(s.sim.neighbors, 1, 0).ov, 0);
+  const double A = s.sim.scratch.pair(s.sim.neighbors, 1, 0).area;
   const double F = s.tau0 * A;                                   // eq 5.30, constant
   const double expected = s.m * s.v0 * s.v0 / (2.0 * F);         // v0^2 m / (2 F)
   const double T = s.m * s.v0 / F;                               // stopping time
@@ -223,8 +224,9 @@ TEST(ContactFriction, NewtonsThirdLawHoldsWithFrictionOnARandomCluster) {
   c.build(0.3, 2e-3);
   const auto& p = c.sim.particles;
   int sliding = 0;  // friction acts here: pairs that carry a friction force
-  for (std::size_t slot = 0; slot < c.sim.scratch.slots(); ++slot)
-    if (const auto* r = c.sim.scratch.record(slot); r && (r->frx != 0 || r->fry != 0 || r->frz != 0)) ++sliding;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int m = 0; m < c.sim.scratch.pair_count[i]; ++m)
+      if (const auto& r = c.sim.scratch.pair(c.sim.neighbors, i, m); r.i == static_cast<std::int32_t>(i) && (r.frx != 0 || r.fry != 0 || r.frz != 0)) ++sliding;
   ASSERT_GT(sliding, 0);
   const auto& q = p;
   Vec3 F{}, M{};

@@ -30,13 +30,15 @@ auto particle_arrays(S& s) {
 void ForceScratch::resize_particles(std::size_t n) {
   for (auto* v : particle_arrays(*this)) v->assign(n, 0.0);
   contacts.assign(n, 0);
+  pair_count.assign(n, 0);
 }
 std::size_t ForceScratch::bytes() const {
   std::size_t b = 0;
   for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
-  return b + contacts.capacity() * sizeof(std::int32_t) + slot_record.capacity() * sizeof(std::uint32_t);
+  return b + (contacts.capacity() + pair_count.capacity()) * sizeof(std::int32_t) +
+         (slot_record.capacity() + arena_used.capacity()) * sizeof(std::uint32_t);
 }
 
 void ForceScratch::resize_bars(std::size_t n) {
@@ -83,10 +85,10 @@ inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch
   c.rcj = c.n * (-lev_j);
   return c;
 }
-inline ContactPoint contact_point(const ParticleState& p, const ForceScratch& s, std::size_t i, std::size_t j,
-                                  std::size_t slot) {
+inline ContactPoint contact_point(const ParticleState& p, const ForceScratch::PairRecord& rec) {
+  const std::int32_t i = rec.i, j = rec.j;
   const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - Vec3{p.x[i], p.y[i], p.z[i]};
-  return contact_point(d, std::sqrt(dot(d, d)), *s.record(slot));
+  return contact_point(d, std::sqrt(dot(d, d)), rec);
 }
 // Slip of i relative to j at the contact point, for the given velocities (eqs 5.38-5.40 with the
 // rotational velocities at the contact point).
@@ -133,6 +135,7 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   if (static_cast<int>(s.arenas.size()) < nthreads) s.arenas.resize(nthreads);
   if (nthreads > (1 << (32 - ForceScratch::kArenaBits)) - 1)
     throw std::runtime_error("contact records: more threads than the record index can name");
+  s.arena_used.assign(s.arenas.size(), 0);  // (no allocation once sized)
   bool full = false;
 #pragma omp parallel reduction(|| : full)
   {
@@ -141,20 +144,19 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
     std::uint32_t used = 0;
     const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
+    // Each pair once, from its lower particle's row; both of its slots name the record.
     for (std::size_t i = i0; i < i1; ++i) {
       const std::int32_t* row = nl.row(i);
       const int cnt = nl.count(i);
-      double osum = 0;
-      std::int32_t touching = 0;
       const Quat qi = p.orientation(i);
       const Vec3 inv_sq_i = inverse_square_axes(s, i);
-      for (int k = 0; k < cnt; ++k) {
-        const std::size_t slot = nl.slot(i, k);
+      for (int k = nl.first_above(i); k < cnt; ++k) {
+        const std::size_t slot = nl.slot(i, k), mirror = nl.mirror(slot);
         const std::int32_t j = row[k];
         const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
         const double dist2 = dot(d, d);
         const double reach = s.reach[i] + s.reach[j];
-        s.slot_record[slot] = ForceScratch::kNoRecord;
+        s.slot_record[slot] = s.slot_record[mirror] = ForceScratch::kNoRecord;
         if (dist2 >= reach * reach || dist2 <= 0) continue;
         const double dist = std::sqrt(dist2);
         const Vec3 nrm = d / dist;
@@ -162,22 +164,43 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         const DirectionalRadius rj = directional_radius(p.orientation(j), inverse_square_axes(s, j), nrm, dist);
         if (ri.r + rj.r <= dist) continue;
         const PairOverlap po = pair_overlap(d, dist, ri, rj);
+        if (!(po.volume > 0)) continue;
         if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
         // grows rarely (kept between steps)
         if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
-        s.slot_record[slot] = tag | used;
+        s.slot_record[slot] = s.slot_record[mirror] = tag | used;
         ForceScratch::PairRecord& ps = arena[used++];
+        ps.i = static_cast<std::int32_t>(i);
+        ps.j = j;
         ps.ov = po.volume;
-        ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
-        ps.ttx = po.grad_theta_i.x; ps.tty = po.grad_theta_i.y; ps.ttz = po.grad_theta_i.z;
         ps.area = po.area;
         ps.reff = po.r_eff;
+        ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
+        ps.ttix = po.grad_theta_i.x; ps.ttiy = po.grad_theta_i.y; ps.ttiz = po.grad_theta_i.z;
+        ps.ttjx = po.grad_theta_j.x; ps.ttjy = po.grad_theta_j.y; ps.ttjz = po.grad_theta_j.z;
         ps.rdi = static_cast<float>(ri.r);
         ps.rdj = static_cast<float>(rj.r);
         ps.frx = ps.fry = ps.frz = 0;
-        touching += po.area > 0 ? 1 : 0;
-        osum += po.volume;
       }
+    }
+    s.arena_used[t] = used;
+#pragma omp barrier
+    // Each particle's volume from all of its pairs (both halves of its row), and its row packed
+    // to the records it touches, for the gathers of the later passes.
+    for (std::size_t i = i0; i < i1; ++i) {
+      const int cnt = nl.count(i);
+      std::uint32_t* rec_of = s.slot_record.data() + nl.slot(i, 0);
+      double osum = 0;
+      std::int32_t touching = 0, m = 0;
+      for (int k = 0; k < cnt; ++k) {
+        const std::uint32_t r = rec_of[k];
+        if (r == ForceScratch::kNoRecord) continue;
+        const ForceScratch::PairRecord& rec = s.ref(r);
+        touching += rec.area > 0 ? 1 : 0;
+        osum += rec.ov;
+        rec_of[m++] = r;
+      }
+      s.pair_count[i] = m;
       s.contacts[i] = touching;
       p.vol[i] = p.vol_free[i] - law.overlap_share * osum;
       if (materials) compression_update(p, i, (*materials)[p.material[i]].eos, s);
@@ -185,6 +208,24 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   }
   if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
 }
+
+namespace {
+// Runs body(record) over every record in use, each arena by one thread (the thread that filled
+// it, when the thread count is that of compute_overlaps).
+template <class Body>
+inline void for_each_pair(ForceScratch& s, Body&& body) {
+  const int narenas = static_cast<int>(s.arena_used.size());
+#pragma omp parallel
+  {
+    const int th = omp_get_thread_num(), nt = omp_get_num_threads();
+    for (int a = th; a < narenas; a += nt) {
+      ForceScratch::PairRecord* rec = s.arenas[a].data();
+      const std::uint32_t used = s.arena_used[a];
+      for (std::uint32_t r = 0; r < used; ++r) body(rec[r]);
+    }
+  }
+}
+}  // namespace
 
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s) {
@@ -195,95 +236,102 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   bool any_yield = false;
   for (const Material& m : materials) any_yield = any_yield || m.bingham_yield_stress > 0;
   const bool friction_on = dt > 0 && (fr.coulomb_coefficient > 0 || any_yield);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.fixed[i]) continue;
-    const std::int32_t* row = nl.row(i);
-    const int cnt = nl.count(i);
-    const Material& mi = materials[p.material[i]];
-    const double ki = s.eos_stiffness[i];
-    const Vec3 xi_pos{p.x[i], p.y[i], p.z[i]};
-    const Vec3 vi{p.vx[i], p.vy[i], p.vz[i]};
-    const Vec3 wi{s.wx[i], s.wy[i], s.wz[i]};
-    const double im_i = s.inertial_mass[i] > 0 ? 1.0 / s.inertial_mass[i] : 0.0;
-    // Rotational compliance of particle k at lever r for a unit tangential impulse along t:
-    // (r x t) . I_world^-1 (r x t) = sum_m (R^T (r x t))_m^2 / I_m, from k's orientation (0 for
-    // fixed particles and rigid-body particles).
-    auto rot_compliance = [&](std::size_t k, const Vec3& r, const Vec3& t_dir) {
-      if (s.inv_rot[k] == 0) return 0.0;
-      const Vec3 b = rotate(p.orientation(k).conj(), cross(r, t_dir));
-      return p.inv_ix[k] * b.x * b.x + p.inv_iy[k] * b.y * b.y + p.inv_iz[k] * b.z * b.z;
-    };
-    Vec3 f{}, t{};
-    double stiff = 0, heat = 0, conducted = 0;
-    for (int k = 0; k < cnt; ++k) {
-      const std::size_t slot = nl.slot(i, k);
-      ForceScratch::PairRecord* rec = s.record(slot);
-      if (!rec || rec->ov <= 0) continue;
-      ForceScratch::PairRecord& ps = *rec;
-      ps.frx = ps.fry = ps.frz = 0;
-      const std::int32_t j = row[k];
-      const double peff = w * (p.pressure[i] + p.pressure[j]);
-      const Vec3 g{ps.gx, ps.gy, ps.gz};
-      f += g * peff;
-      t -= Vec3{ps.ttx, ps.tty, ps.ttz} * peff;
-      // Contact stiffness dF/d(dist): the pressure rise of both particles on the contact area,
-      // plus the growth of the contact area under the current pressure.
-      const double kj = s.eos_stiffness[j];
-      const double A = ps.area;
-      const double kc = w * w * (ki + kj) * A * A + peff * 2.0 * units::pi * ps.reff;
-      stiff += kc;
-      const Vec3 vj{p.vx[j], p.vy[j], p.vz[j]};
-      const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - xi_pos;  // separation and distance, once per pair
-      const double dist = std::sqrt(dot(d, d));
-      // Pairwise artificial viscosity in compression: c = 2 zeta sqrt(k m_red), only while the
-      // pair closes; its work becomes heat shared by the pair.
-      if (law.damping_ratio > 0) {
-        const Vec3 nrm = d / dist;
-        const double vn = dot(vj - vi, nrm);
-        if (vn < 0) {
-          const double m1 = s.inertial_mass[i], m2 = s.inertial_mass[j];
-          const double mred = m2 > 0 ? m1 * m2 / (m1 + m2) : m1;
-          const double c = 2.0 * law.damping_ratio * std::sqrt(kc * mred);
-          f += nrm * (c * vn);
-          heat += (p.fixed[j] ? 1.0 : 0.5) * c * vn * vn * dt;
+  // Rotational compliance of particle k at lever r for a unit tangential impulse along t:
+  // (r x t) . I_world^-1 (r x t) = sum_m (R^T (r x t))_m^2 / I_m, from k's orientation (0 for
+  // fixed particles and rigid-body particles).
+  auto rot_compliance = [&](std::size_t k, const Vec3& r, const Vec3& t_dir) {
+    if (s.inv_rot[k] == 0) return 0.0;
+    const Vec3 b = rotate(p.orientation(k).conj(), cross(r, t_dir));
+    return p.inv_ix[k] * b.x * b.x + p.inv_iy[k] * b.y * b.y + p.inv_iz[k] * b.z * b.z;
+  };
+  auto inverse_mass = [&](std::size_t k) { return s.inertial_mass[k] > 0 ? 1.0 / s.inertial_mass[k] : 0.0; };
+  // Each pair once: its force on i (minus it on j), the torques on both, its stiffness and heats.
+  for_each_pair(s, [&](ForceScratch::PairRecord& ps) {
+    const std::int32_t i = ps.i, j = ps.j;
+    ps.frx = ps.fry = ps.frz = 0;
+    ps.friction_heat = 0;
+    const double peff = w * (p.pressure[i] + p.pressure[j]);
+    Vec3 f = Vec3{ps.gx, ps.gy, ps.gz} * peff;
+    Vec3 ti = Vec3{ps.ttix, ps.ttiy, ps.ttiz} * (-peff);
+    Vec3 tj = Vec3{ps.ttjx, ps.ttjy, ps.ttjz} * (-peff);
+    // Contact stiffness dF/d(dist): the pressure rise of both particles on the contact area,
+    // plus the growth of the contact area under the current pressure.
+    const double A = ps.area;
+    const double kc = w * w * (s.eos_stiffness[i] + s.eos_stiffness[j]) * A * A + peff * 2.0 * units::pi * ps.reff;
+    const Vec3 vi{p.vx[i], p.vy[i], p.vz[i]}, vj{p.vx[j], p.vy[j], p.vz[j]};
+    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};  // separation and distance, once per pair
+    const double dist = std::sqrt(dot(d, d));
+    double heat = 0, conducted = 0;
+    // Pairwise artificial viscosity in compression: c = 2 zeta sqrt(k m_red), only while the
+    // pair closes; its work becomes heat shared by the pair.
+    if (law.damping_ratio > 0) {
+      const Vec3 nrm = d / dist;
+      const double vn = dot(vj - vi, nrm);
+      if (vn < 0) {
+        const double mred = ContactFriction::stick_mass(StickMass::effective, s.inertial_mass[i], s.inertial_mass[j]);
+        const double c = 2.0 * law.damping_ratio * std::sqrt(kc * mred);
+        f += nrm * (c * vn);
+        heat = c * vn * vn * dt;
+      }
+    }
+    if (law.conductivity > 0) conducted = law.conductivity * A / dist * (p.temperature[j] - p.temperature[i]) * dt;
+    // Contact friction (eqs 5.30-5.42) on i; minus it on j, at the same contact point.
+    if (friction_on && A > 0) {
+      const double tau0 = 0.5 * (materials[p.material[i]].bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
+      const double tau = fr.shear_stress(peff, tau0);
+      const ContactPoint cp = contact_point(d, dist, ps);
+      const Vec3 vt = tau > 0 ? contact_slip(cp, vi, Vec3{s.wx[i], s.wy[i], s.wz[i]}, vj, Vec3{s.wx[j], s.wy[j], s.wz[j]})
+                              : Vec3{};
+      const double vt_norm = norm(vt);
+      if (vt_norm > 0) {
+        // The pair's compliance K: the change of the contact-point slip per unit tangential
+        // impulse along it, from the translation and rotation of both particles (1 / K is the
+        // pair's effective mass for sliding).
+        const Vec3 t_dir = vt / vt_norm;
+        const double K = (inverse_mass(i) + inverse_mass(j)) + (rot_compliance(i, cp.rci, t_dir) + rot_compliance(j, cp.rcj, t_dir));
+        double m_stick;
+        if (fr.stick == StickMass::minimum) {
+          m_stick = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
+        } else {  // shared by the busier particle's contacts so their stick impulses cannot overshoot
+          m_stick = 1.0 / (K * std::max(1, std::max(s.contacts[i], s.contacts[j])));
+        }
+        const FrictionResult r = ContactFriction::force(tau, A, vt, m_stick, dt);
+        if (r.power > 0) {
+          f += r.force;
+          ti += cross(cp.rci, r.force);
+          tj -= cross(cp.rcj, r.force);
+          ps.frx = static_cast<float>(r.force.x);  // for the heat (compute_friction_heat)
+          ps.fry = static_cast<float>(r.force.y);
+          ps.frz = static_cast<float>(r.force.z);
         }
       }
-      if (law.conductivity > 0 && !p.fixed[j]) {
-        conducted += law.conductivity * A / dist * (p.temperature[j] - p.temperature[i]) * dt;
-      }
-      // Contact friction (eqs 5.30-5.42). Every quantity below is symmetric in (i, j) or flips
-      // sign exactly with n, so j's row computes exactly minus this force.
-      if (!friction_on || !(A > 0)) continue;
-      const double tau0 = 0.5 * (mi.bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
-      const double tau = fr.shear_stress(peff, tau0);
-      if (!(tau > 0)) continue;
-      const ContactPoint cp = contact_point(d, dist, ps);
-      const Vec3 vt = contact_slip(cp, vi, wi, vj, Vec3{s.wx[j], s.wy[j], s.wz[j]});
-      const double vt_norm = norm(vt);
-      if (!(vt_norm > 0)) continue;
-      // The pair's compliance K: the change of the contact-point slip per unit tangential impulse
-      // along it, from the translation and rotation of both particles (1 / K is the pair's
-      // effective mass for sliding).
-      const Vec3 t_dir = vt / vt_norm;
-      const double im_j = s.inertial_mass[j] > 0 ? 1.0 / s.inertial_mass[j] : 0.0;
-      const double ci = rot_compliance(i, cp.rci, t_dir);
-      const double cj = rot_compliance(j, cp.rcj, t_dir);
-      const double K = (im_i + im_j) + (ci + cj);
-      double m_stick;
-      if (fr.stick == StickMass::minimum) {
-        m_stick = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
-      } else {  // shared by the busier particle's contacts so their stick impulses cannot overshoot
-        m_stick = 1.0 / (K * std::max(1, std::max(s.contacts[i], s.contacts[j])));
-      }
-      const FrictionResult r = ContactFriction::force(tau, A, vt, m_stick, dt);
-      if (r.power > 0) {
-        f += r.force;
-        t += cross(cp.rci, r.force);
-        ps.frx = static_cast<float>(r.force.x);  // for the heat (compute_friction_heat)
-        ps.fry = static_cast<float>(r.force.y);
-        ps.frz = static_cast<float>(r.force.z);
-      }
+    }
+    ps.fx = f.x; ps.fy = f.y; ps.fz = f.z;
+    ps.tix = ti.x; ps.tiy = ti.y; ps.tiz = ti.z;
+    ps.tjx = tj.x; ps.tjy = tj.y; ps.tjz = tj.z;
+    ps.kc = static_cast<float>(kc);
+    ps.heat = static_cast<float>(heat);
+    ps.conducted = static_cast<float>(conducted);
+  });
+  // Each free particle gathers its pairs: the heat all to it when its partner is fixed, half
+  // otherwise; conduction only between free particles.
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    s.heat_viscous[i] = s.heat_conduction[i] = 0;
+    if (p.fixed[i]) continue;
+    const std::int32_t self = static_cast<std::int32_t>(i);
+    Vec3 f{}, t{};
+    double stiff = 0, heat = 0, conducted = 0;
+    for (int m = 0; m < s.pair_count[i]; ++m) {
+      const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
+      const bool lower = rec.i == self;  // i is the record's i
+      const std::int32_t j = lower ? rec.j : rec.i;
+      const double sign = lower ? 1.0 : -1.0;
+      f += Vec3{rec.fx, rec.fy, rec.fz} * sign;
+      t += lower ? Vec3{rec.tix, rec.tiy, rec.tiz} : Vec3{rec.tjx, rec.tjy, rec.tjz};
+      stiff += rec.kc;
+      heat += (p.fixed[j] ? 1.0 : 0.5) * rec.heat;
+      if (!p.fixed[j]) conducted += sign * rec.conducted;
     }
     p.fx[i] += f.x; p.fy[i] += f.y; p.fz[i] += f.z;
     p.tx[i] += t.x; p.ty[i] += t.y; p.tz[i] += t.z;
@@ -295,26 +343,27 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
 
 void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s) {
   const std::size_t n = p.size();
+  // Each sliding pair once: its friction force times the slip it works against, the mean over
+  // the coming step (the same from either particle: both flip sign).
+  for_each_pair(s, [&](ForceScratch::PairRecord& rec) {
+    const Vec3 f{rec.frx, rec.fry, rec.frz};
+    if (f.x == 0 && f.y == 0 && f.z == 0) return;
+    const std::int32_t i = rec.i, j = rec.j;
+    const ContactPoint cp = contact_point(p, rec);
+    const Vec3 gbar = contact_slip(cp, Vec3{p.vx[i], p.vy[i], p.vz[i]}, Vec3{s.wx[i], s.wy[i], s.wz[i]},
+                                   Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
+    rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
+  });
+  // Half to each particle, all of it to the free one when its partner is fixed.
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     s.heat_friction[i] = 0;
     if (p.fixed[i]) continue;
-    const std::int32_t* row = nl.row(i);
-    const int cnt = nl.count(i);
-    const Vec3 vi{p.vx[i], p.vy[i], p.vz[i]}, wi{s.wx[i], s.wy[i], s.wz[i]};
+    const std::int32_t self = static_cast<std::int32_t>(i);
     double heat = 0;
-    for (int k = 0; k < cnt; ++k) {
-      const std::size_t slot = nl.slot(i, k);
-      const ForceScratch::PairRecord* rec = s.record(slot);
-      if (!rec || rec->ov <= 0) continue;
-      const Vec3 f{rec->frx, rec->fry, rec->frz};
-      if (f.x == 0 && f.y == 0 && f.z == 0) continue;
-      const std::int32_t j = row[k];
-      const ContactPoint cp = contact_point(p, s, i, j, slot);
-      // the slip it works against: the mean over the coming step
-      const Vec3 gbar = contact_slip(cp, vi, wi, Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
-      const double D = -dot(f, gbar) * dt;
-      heat += (p.fixed[j] ? 1.0 : 0.5) * D;
+    for (int m = 0; m < s.pair_count[i]; ++m) {
+      const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
+      heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
     }
     s.heat_friction[i] = heat;
   }

@@ -32,36 +32,49 @@ struct ForceScratch {
   std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
-  // Touching pairs: what pass 1 found, one record per touching slot, read together by pass 2.
-  // Only about a third of the listed pairs touch, so the records live in per-thread arenas
-  // (each thread appends those of its particles, which stay contiguous) and each slot holds the
-  // index of its record, or kNoRecord.
+  // Touching pairs: one record per touching pair, written from the row of its lower particle
+  // (i < j in the record) and read by both particles: the pair loops evaluate each pair once, over
+  // the records, and each particle gathers its share (the partner's share of a force is exactly
+  // its negative). Only about a third of the listed pairs touch, so the records live in per-thread
+  // arenas (each thread appends those whose lower particle is in its range).
   struct PairRecord {
-    double ov;             // overlap volume
-    double gx, gy, gz;     // dO/dc_j
-    double ttx, tty, ttz;  // dO/dtheta_i
-    double area, reff;     // contact (lens) area and its radius
-    // Single precision (96 bytes a record instead of 120): the directional radii place the contact point
-    // (both rows of a pair round the same two values, so the pair's levers stay exactly
-    // symmetric), and the friction force is read only for its heat.
-    float rdi, rdj;        // directional radii of the row's particle and of j
-    float frx, fry, frz;   // the pair's friction force on the row's particle (0: none)
+    std::int32_t i, j;        // the pair, i < j
+    // pass 1 (compute_overlaps): the overlap and its gradients
+    double ov;                // overlap volume (> 0)
+    double area, reff;        // contact (lens) area and its radius
+    double gx, gy, gz;        // dO/dc_j
+    double ttix, ttiy, ttiz;  // dO/dtheta_i
+    double ttjx, ttjy, ttjz;  // dO/dtheta_j
+    // pass 2 (compute_contact_forces): what the pair does this step
+    double fx, fy, fz;        // force on i (on j: minus it)
+    double tix, tiy, tiz;     // torque on i
+    double tjx, tjy, tjz;     // torque on j
+    // Single precision where the value is only summed into a per-particle total: both particles
+    // read the same rounded value, so the pair's shares stay exactly balanced.
+    float kc;                 // contact stiffness (the time step bound)
+    float heat;               // viscous heat of the pair this step
+    float conducted;          // heat conducted from j to i this step
+    float friction_heat;      // the friction's dissipation this step (compute_friction_heat; 0: none)
+    float rdi, rdj;           // directional radii of i and j (they place the contact point)
+    float frx, fry, frz;      // the friction force on i (0: none), for its heat
   };
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
   static constexpr int kArenaBits = 24;  // record index within its thread's arena
-  std::vector<std::uint32_t> slot_record;
   std::vector<std::vector<PairRecord>> arenas;
-  const PairRecord* record(std::size_t slot) const {
-    const std::uint32_t r = slot_record[slot];
-    return r == kNoRecord ? nullptr : &arenas[r >> kArenaBits][r & ((1u << kArenaBits) - 1)];
-  }
-  PairRecord* record(std::size_t slot) {
-    const std::uint32_t r = slot_record[slot];
-    return r == kNoRecord ? nullptr : &arenas[r >> kArenaBits][r & ((1u << kArenaBits) - 1)];
-  }
-  double overlap(std::size_t slot) const {  // 0 where the pair does not touch
-    const PairRecord* r = record(slot);
-    return r ? r->ov : 0.0;
+  std::vector<std::uint32_t> arena_used;  // records in use per arena, this step
+  // Per slot of the neighbour list: during pass 1, the record of the slot's pair or kNoRecord
+  // (both slots of a pair name its record). Pass 1 then packs each row: the first pair_count[i]
+  // entries of row i name particle i's records, in the row's order.
+  std::vector<std::uint32_t> slot_record;
+  std::vector<std::int32_t> pair_count;  // touching pairs per particle
+  const PairRecord& ref(std::uint32_t r) const { return arenas[r >> kArenaBits][r & ((1u << kArenaBits) - 1)]; }
+  PairRecord& ref(std::uint32_t r) { return arenas[r >> kArenaBits][r & ((1u << kArenaBits) - 1)]; }
+  // The m-th touching pair of particle i (m < pair_count[i]), after compute_overlaps.
+  const PairRecord& pair(const NeighborList& nl, std::size_t i, int m) const { return ref(slot_record[nl.slot(i, m)]); }
+  std::size_t touching_pairs() const {
+    std::size_t t = 0;
+    for (const std::uint32_t u : arena_used) t += u;
+    return t;
   }
   void resize_particles(std::size_t n);
   std::size_t bytes() const;  // heap memory held

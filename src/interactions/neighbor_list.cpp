@@ -14,7 +14,7 @@ std::size_t NeighborList::pairs() const {
 }
 
 std::size_t NeighborList::bytes() const {
-  return (list_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
+  return (list_.capacity() + mirror_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity()) * sizeof(std::int32_t) +
          offset_.capacity() * sizeof(std::int64_t) +
          (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + thread_rows_bytes();
@@ -47,7 +47,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     const double h = std::max(h0, std::min(speed * horizon, 10.0 * h0));
     xb_[i] = static_cast<float>(p.x[i]); yb_[i] = static_cast<float>(p.y[i]); zb_[i] = static_cast<float>(p.z[i]);
     hb_[i] = static_cast<float>(h);
-    rmax = std::max(rmax, reach[i] + h + kSlack);  // the widest search radius of any particle
+    // the widest search radius of any particle, with room for the single-precision cut-off below
+    rmax = std::max(rmax, reach[i] + h + 3.0 * kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
@@ -100,8 +101,12 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     const float* sz = sz_.data();
     for (std::size_t i = i0; i < i1; ++i) {
       const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
-      const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = reach[i] + hb_[i];
+      const double ri = reach[i] + hb_[i], zi = p.z[i];
       const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
+      // The cut-off test below is symmetric to the bit: both positions and both radii are the
+      // single-precision copies, so j lists i exactly when i lists j (the mirror slots need it).
+      const double xf = xb_[i], yf = yb_[i], zf = zb_[i];
+      const double rf = static_cast<float>(reach[i] + hb_[i] + kSlack);
       // candidate ranges of the 3 x 3 columns around i, within the z window
       std::int32_t k0[9], k1[9];
       int ncol = 0;
@@ -125,8 +130,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       std::size_t cnt = 0;
       for (int q = 0; q < ncol; ++q)
         for (std::int32_t k = k0[q]; k < k1[q]; ++k) {
-          const double rx = sx_[k] - xi, ry = sy_[k] - yi, rz = sz[k] - zi;
-          const double cut = ri + static_cast<double>(sr_[k]);
+          const double rx = sx_[k] - xf, ry = sy_[k] - yf, rz = sz[k] - zf;
+          const double cut = rf + static_cast<double>(sr_[k]);
           out[cnt] = k;
           cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) ? 1 : 0;
         }
@@ -161,6 +166,29 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     if (used > 0) std::copy(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(used), list_.begin() + offset_[i0]);
   }
   longest_row_ = longest;
+  // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Each slot
+  // is written once, by the lower particle of its pair.
+  if (list_.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw std::runtime_error("neighbour list: more slots than a 32-bit mirror index can name");
+  if (mirror_.capacity() < list_.size()) mirror_.reserve(list_.capacity());
+  mirror_.resize(list_.size());
+  bool asymmetric = false;
+#pragma omp parallel for schedule(static) reduction(|| : asymmetric)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t* r = row(i);
+    const std::int32_t cnt = count(i);
+    const std::int32_t self = static_cast<std::int32_t>(i);
+    for (std::int32_t k = first_above(i); k < cnt; ++k) {
+      const std::int32_t j = r[k];
+      const std::int32_t* rj = row(j);
+      const std::int32_t* at = std::lower_bound(rj, rj + count(j), self);
+      if (at == rj + count(j) || *at != self) { asymmetric = true; continue; }
+      const std::size_t a = slot(i, k), b = slot(j, static_cast<int>(at - rj));
+      mirror_[a] = static_cast<std::uint32_t>(b);
+      mirror_[b] = static_cast<std::uint32_t>(a);
+    }
+  }
+  if (asymmetric) throw std::logic_error("neighbour list: a pair is listed in one row only");
 }
 
 }  // namespace weft

@@ -1,14 +1,17 @@
 #pragma once
 // Neighbour search: a cell list bins particles, and a Verlet list with a skin stores, for every
 // particle, all candidates within its contact reach plus the skin. The list is full (each pair
-// appears in both rows), so force loops write only to their own particle: no atomics, and the
-// same result for any thread count. Rows are stored compressed (CSR): row i is
+// appears in both rows, and mirror() links the two slots): pair loops evaluate each pair once,
+// from the row of its lower particle, and write the pair's record, which both particles' rows
+// then gather, so every loop writes only its own entries: no atomics, and the same result for
+// any thread count. Rows are stored compressed (CSR): row i is
 // list[offset[i] .. offset[i+1]), so the per-slot pair data the force loops read is contiguous.
 // Skins are per particle: particle i may move h_i = max(skin / 2, |v_i| horizon) from where it was
 // at the last build, and the list holds every pair closer than reach_i + reach_j + h_i + h_j, so
 // no pair can come into reach unseen until some particle has moved more than its own h_i, which
 // triggers the next build. The speed term lets the projectile and the fabric riding on it carry
 // a wider margin instead of forcing a rebuild every few steps.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -30,6 +33,15 @@ class NeighborList {
   std::int32_t count(std::size_t i) const { return static_cast<std::int32_t>(offset_[i + 1] - offset_[i]); }
   const std::int32_t* row(std::size_t i) const { return list_.data() + offset_[i]; }
   std::size_t slot(std::size_t i, int k) const { return static_cast<std::size_t>(offset_[i]) + k; }
+  // The slot of the same pair in the partner's row (the list is symmetric: j lists i exactly when
+  // i lists j).
+  std::size_t mirror(std::size_t slot) const { return mirror_[slot]; }
+  // Rows are sorted, so the partners above i are the row's tail from here: the pairs whose lower
+  // particle is i, which the pair loops evaluate once for both particles.
+  std::int32_t first_above(std::size_t i) const {
+    const std::int32_t* r = row(i);
+    return static_cast<std::int32_t>(std::upper_bound(r, r + count(i), static_cast<std::int32_t>(i)) - r);
+  }
   std::size_t slots() const { return list_.size(); }
   int longest_row() const { return longest_row_; }
   std::size_t pairs() const;  // total row entries (each pair counted twice)
@@ -40,6 +52,7 @@ class NeighborList {
   int longest_row_ = 0;
   std::vector<std::int64_t> offset_;
   std::vector<std::int32_t> list_;
+  std::vector<std::uint32_t> mirror_;  // per slot: the same pair's slot in the partner's row
   // Positions at the last build and each particle's h_i, in single precision: the rebuild test
   // keeps a margin (kSlack) larger than their rounding, so it stays conservative.
   std::vector<float> xb_, yb_, zb_, hb_;
