@@ -211,3 +211,75 @@ TEST_F(ClusterTest, ViscosityDissipatesOnlyInCompression) {
   for (std::size_t i = 0; i < p.size(); ++i) heat += sim.scratch.heat_viscous[i];
   EXPECT_EQ(heat, 0);
 }
+
+// The Verlet list against brute force on a random cloud: particles at rest and a few fast ones
+// (wider skins), fixed particles, a rigid body and bars. Every pair closer than the two search
+// radii is listed, nothing much farther is, the excluded pairs are not, the rows are sorted and
+// symmetric, and each slot's mirror names the same pair from the partner's row.
+TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrors) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  ParticleState p;
+  const int n = 1500;
+  for (int i = 0; i < n; ++i) {
+    ParticleInit pi;
+    pi.position = {0.6 * u(rng), 0.4 * u(rng), 0.03 * u(rng)};  // a thin sheet, a few particles thick
+    if (i % 3 == 1) pi.position = p.position(i - 1) + Vec3{0.012, 0, 0};  // bonded to i - 1 below
+    if (i >= n - 40) pi.position = {0.3 + 0.05 * u(rng), 0.2 + 0.05 * u(rng), 0.04 + 0.02 * u(rng)};  // the body
+    pi.velocity = i % 50 == 0 ? Vec3{0, 0, 0.4 + u(rng)} : Vec3{};  // fast fragments: wide skins
+    pi.semi_axes = {0.01, 0.008, 0.006};
+    pi.mass = 1e-5;
+    pi.fixed = i % 97 == 0 || i % 97 == 1;
+    pi.body = i >= n - 40 ? 0 : -1;
+    p.add(pi);
+  }
+  BondTable bonds;
+  for (int i = 0; i + 1 < n; i += 3) bonds.add(i, i + 1, 0.01, 1e-6, 1, 1);
+  bonds.finalize(n);
+  std::vector<double> reach(n);
+  for (int i = 0; i < n; ++i) reach[i] = std::max({p.ax[i], p.ay[i], p.az[i]});
+  NeighborList nl;
+  nl.skin = 0.004;
+  nl.horizon = 0.02;  // us: the fast particles' half-skin reaches its cap of 10 x skin / 2
+  nl.build(p, bonds, reach);
+  auto half_skin = [&](int i) {
+    const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    return std::max(0.5 * nl.skin, std::min(speed * nl.horizon, 5.0 * nl.skin));
+  };
+  auto excluded = [&](int i, int j) {
+    return (p.fixed[i] && p.fixed[j]) || (p.body[i] >= 0 && p.body[i] == p.body[j]) || bonds.bonded(i, j);
+  };
+  auto listed = [&](int i, int j) {
+    const std::int32_t* r = nl.row(i);
+    return std::binary_search(r, r + nl.count(i), j);
+  };
+  std::size_t expected_pairs = 0, excluded_near = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t* r = nl.row(i);
+    ASSERT_TRUE(std::is_sorted(r, r + nl.count(i)));
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const double d = norm(p.position(i) - p.position(j));
+      const double cut = reach[i] + reach[j] + half_skin(i) + half_skin(j);
+      if (excluded(i, j)) {
+        excluded_near += d < cut;
+        EXPECT_FALSE(listed(i, j)) << i << " " << j;
+        continue;
+      }
+      if (d < cut - 1e-6) { EXPECT_TRUE(listed(i, j)) << i << " " << j; ++expected_pairs; }
+      if (d > cut + 1e-4) EXPECT_FALSE(listed(i, j)) << i << " " << j;
+    }
+    for (int k = 0; k < nl.count(i); ++k) {
+      const std::int32_t j = r[k];
+      EXPECT_TRUE(listed(j, i)) << "row " << j << " lacks " << i;
+      const std::size_t s = nl.slot(i, k), m = nl.mirror(s);
+      EXPECT_EQ(nl.mirror(m), s);
+      EXPECT_EQ(m - nl.slot(j, 0) < static_cast<std::size_t>(nl.count(j)), true);
+      EXPECT_EQ(nl.row(j)[m - nl.slot(j, 0)], i);
+    }
+    const std::int32_t a = nl.first_above(i);
+    for (int k = 0; k < nl.count(i); ++k) EXPECT_EQ(r[k] > i, k >= a);
+  }
+  EXPECT_GT(expected_pairs, 2000u);  // the cloud is dense enough to test something
+  EXPECT_GT(excluded_near, 50u);     // and the exclusions are exercised
+}

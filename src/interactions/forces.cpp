@@ -144,8 +144,12 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
     std::uint32_t used = 0;
     const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
-    // Each pair once, from its lower particle's row; both of its slots name the record.
-    for (std::size_t i = i0; i < i1; ++i) {
+    // Each pair once, from its lower particle's row; both of its slots name the record. The
+    // pairs crowd where the projectile is, so the rows are dealt out in chunks: any thread may
+    // fill any record, and the gathers below sum in row order, so the result does not depend on
+    // which did (the pair loops of the later passes run over the arenas, balanced the same way).
+#pragma omp for schedule(dynamic, 256)
+    for (std::size_t i = 0; i < n; ++i) {
       const std::int32_t* row = nl.row(i);
       const int cnt = nl.count(i);
       const Quat qi = p.orientation(i);
