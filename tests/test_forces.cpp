@@ -216,16 +216,19 @@ TEST_F(ClusterTest, ViscosityDissipatesOnlyInCompression) {
 // (wider skins), fixed particles, a rigid body and bars. Every pair closer than the two search
 // radii is listed, nothing much farther is, the excluded pairs are not, the rows are sorted and
 // symmetric, and each slot's mirror names the same pair from the partner's row.
-TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrors) {
+namespace {
+// A sheet of the given extent: thin and wide (short columns, three taken whole as one run), or
+// thick (long columns, a z window per column).
+void check_neighbor_list(double width, double thickness) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   ParticleState p;
   const int n = 1500;
   for (int i = 0; i < n; ++i) {
     ParticleInit pi;
-    pi.position = {0.6 * u(rng), 0.4 * u(rng), 0.03 * u(rng)};  // a thin sheet, a few particles thick
+    pi.position = {width * u(rng), 0.66 * width * u(rng), thickness * u(rng)};
     if (i % 3 == 1) pi.position = p.position(i - 1) + Vec3{0.012, 0, 0};  // bonded to i - 1 below
-    if (i >= n - 40) pi.position = {0.3 + 0.05 * u(rng), 0.2 + 0.05 * u(rng), 0.04 + 0.02 * u(rng)};  // the body
+    if (i >= n - 40) pi.position = {0.3 + 0.05 * u(rng), 0.2 + 0.05 * u(rng), thickness + 0.02 * u(rng)};  // the body
     pi.velocity = i % 50 == 0 ? Vec3{0, 0, 0.4 + u(rng)} : Vec3{};  // fast fragments: wide skins
     pi.semi_axes = {0.01, 0.008, 0.006};
     pi.mass = 1e-5;
@@ -280,6 +283,10 @@ TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrors) {
     const std::int32_t a = nl.first_above(i);
     for (int k = 0; k < nl.count(i); ++k) EXPECT_EQ(r[k] > i, k >= a);
   }
-  EXPECT_GT(expected_pairs, 2000u);  // the cloud is dense enough to test something
+  EXPECT_GT(expected_pairs, 400u);   // the cloud is dense enough to test something
   EXPECT_GT(excluded_near, 50u);     // and the exclusions are exercised
 }
+}  // namespace
+
+TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThinSheet) { check_neighbor_list(1.2, 0.03); }
+TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThickStack) { check_neighbor_list(0.6, 0.6); }

@@ -6,8 +6,48 @@
 #include <stdexcept>
 
 #include <omp.h>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
 
 namespace weft {
+
+namespace {
+// Appends to out[cnt..] the candidates k in [k0, k1) within the cut-off of a particle at (x, y, z)
+// with search radius r: |s_k - x|^2 <= (r + sr_k)^2, from single-precision copies, so the test of
+// (i, j) and that of (j, i) are the same operations on the same numbers. Returns the new count.
+inline std::size_t within_cut(const float* sx, const float* sy, const float* sz, const float* sr, std::int32_t k0,
+                              std::int32_t k1, double x, double y, double z, double r, std::int32_t* out,
+                              std::size_t cnt) {
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  // Eight candidates at a time; the passing indices are compressed into out. The last, partial
+  // group is masked, so every candidate takes the same instructions.
+  const __m512d X = _mm512_set1_pd(x), Y = _mm512_set1_pd(y), Z = _mm512_set1_pd(z), R = _mm512_set1_pd(r);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  for (std::int32_t k = k0; k < k1; k += 8) {
+    const int left = k1 - k;
+    const __mmask8 m = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1);
+    const __m512d dx = _mm512_sub_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sx + k)), X);
+    const __m512d dy = _mm512_sub_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sy + k)), Y);
+    const __m512d dz = _mm512_sub_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sz + k)), Z);
+    const __m512d cut = _mm512_add_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sr + k)), R);
+    const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+    const __mmask8 pass = _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LE_OQ);
+    _mm256_mask_compressstoreu_epi32(out + cnt, pass, _mm256_add_epi32(_mm256_set1_epi32(k), lane));
+    cnt += static_cast<std::size_t>(__builtin_popcount(pass));
+  }
+#else
+  // branch-free: write every candidate, advance only past those within reach
+  for (std::int32_t k = k0; k < k1; ++k) {
+    const double rx = sx[k] - x, ry = sy[k] - y, rz = sz[k] - z;
+    const double cut = r + static_cast<double>(sr[k]);
+    out[cnt] = k;
+    cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) ? 1 : 0;
+  }
+#endif
+  return cnt;
+}
+}  // namespace
 
 std::size_t NeighborList::pairs() const {
   return list_.size();
@@ -111,9 +151,21 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       std::int32_t k0[9], k1[9];
       int ncol = 0;
       std::size_t total = 0;
-      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y)
-        for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, ncx - 1); ++x) {
-          const std::size_t c = static_cast<std::size_t>(y) * ncx + x;
+      const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, ncx - 1);
+      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y) {
+        const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
+        // A few layers: the row's three columns are adjacent in the packed arrays and are taken
+        // whole, as one run (the distance filter is cheaper per candidate than the z window's
+        // binary searches); a thick stack gets its z window per column.
+        if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
+          k0[ncol] = cell_start_[row0 + xa];
+          k1[ncol] = cell_start_[row0 + xb + 1];
+          total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
+          ncol += k1[ncol] > k0[ncol] ? 1 : 0;
+          continue;
+        }
+        for (int x = xa; x <= xb; ++x) {
+          const std::size_t c = row0 + x;
           const float* b = sz + cell_start_[c];
           const float* e = sz + cell_start_[c + 1];
           const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
@@ -124,17 +176,12 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
           total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
           ++ncol;
         }
+      }
       if (buf.size() < used + total) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
       std::int32_t* out = buf.data() + used;
-      // branch-free distance filter: write every candidate, advance only past those within reach
       std::size_t cnt = 0;
       for (int q = 0; q < ncol; ++q)
-        for (std::int32_t k = k0[q]; k < k1[q]; ++k) {
-          const double rx = sx_[k] - xf, ry = sy_[k] - yf, rz = sz[k] - zf;
-          const double cut = rf + static_cast<double>(sr_[k]);
-          out[cnt] = k;
-          cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) ? 1 : 0;
-        }
+        cnt = within_cut(sx_.data(), sy_.data(), sz, sr_.data(), k0[q], k1[q], xf, yf, zf, rf, out, cnt);
       // the rare exclusions on the few that pass
       const bool fi = p.fixed[i] != 0;
       const std::int32_t bodyi = p.body[i];

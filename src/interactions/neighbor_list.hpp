@@ -23,6 +23,7 @@ namespace weft {
 class NeighborList {
  public:
   static constexpr double kSlack = 1e-5;  // cm, covers single-precision rounding of coordinates below ~50 cm
+  static constexpr int kWholeRun = 48;  // three adjacent columns up to this many particles skip the z window
   double skin = 0.004;     // cm: the smallest skin, h_i >= skin / 2
   double horizon = 0.0;    // us: expected time between builds for the speed term (0: fixed skin)
 
