@@ -127,79 +127,91 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   }
   offset_.resize(n + 1);
   offset_[0] = 0;
-  // One pass: each thread scans a contiguous range of particles into its own buffer, then the
-  // buffers are copied into the CSR list at the offsets the row counts give.
+  // One pass: the particles are dealt out in chunks (the projectile's particles and the fabric
+  // under it have the long candidate lists); each thread scans its chunks into its own buffer,
+  // noting where each chunk's rows start, then copies them into the CSR list at the offsets the
+  // row counts give.
   const int nthreads = omp_get_max_threads();
   if (static_cast<int>(thread_rows_.size()) < nthreads) thread_rows_.resize(nthreads);
+  if (static_cast<int>(thread_chunks_.size()) < nthreads) thread_chunks_.resize(nthreads);
+  const std::size_t nchunk = (n + kChunk - 1) / kChunk;
+  chunk_start_.resize(nchunk);
   int longest = 0;
 #pragma omp parallel reduction(max : longest)
   {
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
+    const int t = omp_get_thread_num();
     std::vector<std::int32_t>& buf = thread_rows_[t];
+    std::vector<std::int32_t>& mine = thread_chunks_[t];
+    mine.clear();
+    if (mine.capacity() < nchunk) mine.reserve(nchunk);  // (kept between builds)
     std::size_t used = 0;
     const float* sz = sz_.data();
-    for (std::size_t i = i0; i < i1; ++i) {
-      const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
-      const double ri = reach[i] + hb_[i], zi = p.z[i];
-      const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
-      // The cut-off test below is symmetric to the bit: both positions and both radii are the
-      // single-precision copies, so j lists i exactly when i lists j (the mirror slots need it).
-      const double xf = xb_[i], yf = yb_[i], zf = zb_[i];
-      const double rf = static_cast<float>(reach[i] + hb_[i] + kSlack);
-      // candidate ranges of the 3 x 3 columns around i, within the z window
-      std::int32_t k0[9], k1[9];
-      int ncol = 0;
-      std::size_t total = 0;
-      const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, ncx - 1);
-      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y) {
-        const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
-        // A few layers: the row's three columns are adjacent in the packed arrays and are taken
-        // whole, as one run (the distance filter is cheaper per candidate than the z window's
-        // binary searches); a thick stack gets its z window per column.
-        if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
-          k0[ncol] = cell_start_[row0 + xa];
-          k1[ncol] = cell_start_[row0 + xb + 1];
-          total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
-          ncol += k1[ncol] > k0[ncol] ? 1 : 0;
-          continue;
+#pragma omp for schedule(dynamic, 1) nowait
+    for (std::size_t ch = 0; ch < nchunk; ++ch) {
+      mine.push_back(static_cast<std::int32_t>(ch));
+      chunk_start_[ch] = used;
+      for (std::size_t i = ch * kChunk, i_end = std::min(n, (ch + 1) * kChunk); i < i_end; ++i) {
+        const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
+        const double ri = reach[i] + hb_[i], zi = p.z[i];
+        const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
+        // The cut-off test below is symmetric to the bit: both positions and both radii are the
+        // single-precision copies, so j lists i exactly when i lists j (the mirror slots need it).
+        const double xf = xb_[i], yf = yb_[i], zf = zb_[i];
+        const double rf = static_cast<float>(reach[i] + hb_[i] + kSlack);
+        // candidate ranges of the 3 x 3 columns around i, within the z window
+        std::int32_t k0[9], k1[9];
+        int ncol = 0;
+        std::size_t total = 0;
+        const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, ncx - 1);
+        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y) {
+          const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
+          // A few layers: the row's three columns are adjacent in the packed arrays and are taken
+          // whole, as one run (the distance filter is cheaper per candidate than the z window's
+          // binary searches); a thick stack gets its z window per column.
+          if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
+            k0[ncol] = cell_start_[row0 + xa];
+            k1[ncol] = cell_start_[row0 + xb + 1];
+            total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
+            ncol += k1[ncol] > k0[ncol] ? 1 : 0;
+            continue;
+          }
+          for (int x = xa; x <= xb; ++x) {
+            const std::size_t c = row0 + x;
+            const float* b = sz + cell_start_[c];
+            const float* e = sz + cell_start_[c + 1];
+            const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
+            const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
+            if (hi_it == lo_it) continue;
+            k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
+            k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
+            total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
+            ++ncol;
+          }
         }
-        for (int x = xa; x <= xb; ++x) {
-          const std::size_t c = row0 + x;
-          const float* b = sz + cell_start_[c];
-          const float* e = sz + cell_start_[c + 1];
-          const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
-          const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
-          if (hi_it == lo_it) continue;
-          k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
-          k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
-          total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
-          ++ncol;
+        if (buf.size() < used + total) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
+        std::int32_t* out = buf.data() + used;
+        std::size_t cnt = 0;
+        for (int q = 0; q < ncol; ++q)
+          cnt = within_cut(sx_.data(), sy_.data(), sz, sr_.data(), k0[q], k1[q], xf, yf, zf, rf, out, cnt);
+        // the rare exclusions on the few that pass
+        const bool fi = p.fixed[i] != 0;
+        const std::int32_t bodyi = p.body[i];
+        std::size_t kept = 0;
+        for (std::size_t q = 0; q < cnt; ++q) {
+          const std::int32_t j = cell_items_[out[q]];
+          if (j == static_cast<std::int32_t>(i)) continue;
+          if (fi && p.fixed[j]) continue;
+          if (bodyi >= 0 && bodyi == p.body[j]) continue;
+          if (bonds.bonded(static_cast<std::int32_t>(i), j)) continue;
+          out[kept++] = j;
         }
+        // Sorted rows: the pair order, and hence every floating-point sum, is independent of
+        // the cell traversal order.
+        std::sort(out, out + kept);
+        offset_[i + 1] = static_cast<std::int64_t>(kept);
+        longest = std::max(longest, static_cast<int>(kept));
+        used += kept;
       }
-      if (buf.size() < used + total) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
-      std::int32_t* out = buf.data() + used;
-      std::size_t cnt = 0;
-      for (int q = 0; q < ncol; ++q)
-        cnt = within_cut(sx_.data(), sy_.data(), sz, sr_.data(), k0[q], k1[q], xf, yf, zf, rf, out, cnt);
-      // the rare exclusions on the few that pass
-      const bool fi = p.fixed[i] != 0;
-      const std::int32_t bodyi = p.body[i];
-      std::size_t kept = 0;
-      for (std::size_t q = 0; q < cnt; ++q) {
-        const std::int32_t j = cell_items_[out[q]];
-        if (j == static_cast<std::int32_t>(i)) continue;
-        if (fi && p.fixed[j]) continue;
-        if (bodyi >= 0 && bodyi == p.body[j]) continue;
-        if (bonds.bonded(static_cast<std::int32_t>(i), j)) continue;
-        out[kept++] = j;
-      }
-      // Sorted rows: the pair order, and hence every floating-point sum, is independent of
-      // the cell traversal order.
-      std::sort(out, out + kept);
-      offset_[i + 1] = static_cast<std::int64_t>(kept);
-      longest = std::max(longest, static_cast<int>(kept));
-      used += kept;
     }
 #pragma omp barrier
 #pragma omp single
@@ -210,7 +222,11 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       if (all > list_.capacity()) list_.reserve(all + all / 2 + 1024);
       list_.resize(all);
     }
-    if (used > 0) std::copy(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(used), list_.begin() + offset_[i0]);
+    for (const std::int32_t ch : mine) {
+      const std::size_t i0 = static_cast<std::size_t>(ch) * kChunk, i1 = std::min(n, i0 + kChunk);
+      const auto from = buf.begin() + static_cast<std::ptrdiff_t>(chunk_start_[ch]);
+      std::copy(from, from + (offset_[i1] - offset_[i0]), list_.begin() + offset_[i0]);
+    }
   }
   longest_row_ = longest;
   // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Each slot

@@ -60,10 +60,15 @@ class NeighborList {
   // cell list scratch (kept between builds so no allocation after the first)
   std::vector<std::int32_t> cell_start_, cell_items_, cell_of_, fill_;
   std::vector<float> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach (+ kSlack in the cut-off)
-  std::vector<std::vector<std::int32_t>> thread_rows_;  // per-thread row buffers of one build
+  static constexpr std::size_t kChunk = 512;  // particles per chunk of the row scan
+  std::vector<std::vector<std::int32_t>> thread_rows_;    // per-thread row buffers of one build
+  std::vector<std::vector<std::int32_t>> thread_chunks_;  // the chunks each thread scanned
+  std::vector<std::size_t> chunk_start_;                  // where each chunk's rows start in its thread's buffer
   std::size_t thread_rows_bytes() const {
     std::size_t b = 0;
     for (const auto& v : thread_rows_) b += v.capacity() * sizeof(std::int32_t);
+    for (const auto& v : thread_chunks_) b += v.capacity() * sizeof(std::int32_t);
+    b += chunk_start_.capacity() * sizeof(std::size_t);
     return b;
   }
   long builds_ = 0;
