@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "materials/equation_of_state.hpp"
 #include "materials/failure.hpp"
 #include "materials/material.hpp"
 #include "materials/mie_gruneisen.hpp"
@@ -37,6 +38,26 @@ TEST(MieGruneisen, StiffnessIsTheDerivative) {
     const double h = 1e-6, u = 0.002;
     const double fd = (s.eos.pressure(mu + h, u) - s.eos.pressure(mu - h, u)) / (2 * h);
     EXPECT_NEAR(s.eos.stiffness(mu, u), fd, 1e-6 * std::abs(fd));
+  }
+}
+
+// The affine form that the compression step uses (one evaluation per particle and step) gives
+// the pressure and stiffness of the laws themselves, in compression and tension, with and
+// without a reference energy.
+TEST(EquationOfState, AffineFormMatchesPressureAndStiffness) {
+  MieGruneisen shifted = steel_4340().eos.mg;
+  shifted.u0 = 0.0004;
+  for (const EquationOfState& eos : {kevlar_km2().eos, steel_4340().eos, EquationOfState::of(shifted),
+                                     EquationOfState::of(PolynomialEos::silica_table_5_1())}) {
+    ASSERT_TRUE(eos.affine_in_energy());
+    for (double mu : {-0.03, 0.0, 0.02, 0.15, 0.4}) {
+      const MieGruneisen::Affine c = eos.affine(mu);
+      for (double u : {0.0, 0.0007, 0.003}) {
+        const double P = eos.pressure(mu, u), k = eos.stiffness(mu, u);
+        EXPECT_NEAR(c.a + c.b * u, P, 1e-12 + 1e-12 * std::abs(P)) << "mu " << mu << " u " << u;
+        EXPECT_NEAR(c.da + c.db * u, k, 1e-12 + 1e-12 * std::abs(k)) << "mu " << mu << " u " << u;
+      }
+    }
   }
 }
 

@@ -106,17 +106,30 @@ inline double bulk_stiffness(const ParticleState& p, std::size_t i, const Equati
 }  // namespace
 
 void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
-  const double dV = p.vol[i] - p.vol_prev[i];
-  const double mu = p.vol_ref[i] / p.vol[i] - 1.0;
+  const double V = p.vol[i];
+  const double inv_V = 1.0 / V;
+  const double dV = V - p.vol_prev[i];
+  const double mu = p.vol_ref[i] * inv_V - 1.0;
   const double inv_m = 1.0 / p.mass[i];
   const double P0 = p.pressure[i];
-  const double Ustar = p.internal_energy[i] - P0 * dV;
-  const double Pstar = eos.clipped_pressure(mu, Ustar * inv_m);
-  const double U = p.internal_energy[i] - 0.5 * (P0 + Pstar) * dV;
+  const double U0 = p.internal_energy[i];
+  double U, P, dP_dmu;
+  if (eos.affine_in_energy()) {  // one evaluation of the law at this mu
+    const MieGruneisen::Affine c = eos.affine(mu);
+    const double Pstar = std::max(0.0, c.a + c.b * ((U0 - P0 * dV) * inv_m));
+    U = U0 - 0.5 * (P0 + Pstar) * dV;
+    P = std::max(0.0, c.a + c.b * (U * inv_m));
+    dP_dmu = c.da + c.db * (U * inv_m);
+  } else {
+    const double Pstar = eos.clipped_pressure(mu, (U0 - P0 * dV) * inv_m);
+    U = U0 - 0.5 * (P0 + Pstar) * dV;
+    P = eos.clipped_pressure(mu, U * inv_m);
+    dP_dmu = eos.stiffness(mu, U * inv_m);
+  }
   p.internal_energy[i] = U;
-  p.pressure[i] = eos.clipped_pressure(mu, U * inv_m);
-  p.vol_prev[i] = p.vol[i];
-  s.eos_stiffness[i] = bulk_stiffness(p, i, eos, mu, U * inv_m);
+  p.pressure[i] = P;
+  p.vol_prev[i] = V;
+  s.eos_stiffness[i] = dP_dmu * p.vol_ref[i] * inv_V * inv_V;  // -dP/dV = dP/dmu V_ref / V^2
 }
 
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s) {

@@ -59,6 +59,17 @@ struct EquationOfState {
       default: return mg.stiffness(mu, u);
     }
   }
+  // The Mie-Grueneisen and the polynomial laws are affine in the specific internal energy at a
+  // fixed compression (P = a + b u, dP/dmu = da + db u), so a compression step needs one
+  // evaluation of a, b, da, db; the mixture is not (its energy split depends on mu and u).
+  bool affine_in_energy() const { return kind != EosKind::mixture; }
+  MieGruneisen::Affine affine(double mu) const {  // only where affine_in_energy()
+    if (kind == EosKind::polynomial) {
+      const PolynomialEos::Affine c = poly.affine(mu);
+      return {c.a, c.b, c.da, c.db};
+    }
+    return mg.affine(mu);
+  }
   double reference_density() const {
     switch (kind) {
       case EosKind::polynomial: return poly.rho0;

@@ -37,6 +37,13 @@ struct PolynomialEos {
   constexpr double stiffness(double mu, double u) const {
     return cold_slope(mu) + energy_coefficient_slope(mu) * u;
   }
+  // At fixed mu the law is affine in u: P = a + b u and dP/dmu = da + db u.
+  struct Affine {
+    double a, b, da, db;
+  };
+  constexpr Affine affine(double mu) const {
+    return {cold(mu), energy_coefficient(mu), cold_slope(mu), energy_coefficient_slope(mu)};
+  }
 };
 
 }  // namespace weft
