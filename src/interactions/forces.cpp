@@ -141,6 +141,10 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
   }
 }
 
+namespace {
+constexpr std::size_t kGatherChunk = 256;  // particles per chunk of the per-particle gathers
+}  // namespace
+
 void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
                       const std::vector<Material>* materials) {
   const std::size_t n = p.size();
@@ -152,8 +156,7 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   bool full = false;
 #pragma omp parallel reduction(|| : full)
   {
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
+    const int t = omp_get_thread_num();
     std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
     std::uint32_t used = 0;
     const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
@@ -203,8 +206,10 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     s.arena_used[t] = used;
 #pragma omp barrier
     // Each particle's volume from all of its pairs (both halves of its row), and its row packed
-    // to the records it touches, for the gathers of the later passes.
-    for (std::size_t i = i0; i < i1; ++i) {
+    // to the records it touches, for the gathers of the later passes. (The gathers deal the
+    // particles out in interleaved chunks: the touching pairs crowd in one region.)
+#pragma omp for schedule(static, kGatherChunk)
+    for (std::size_t i = 0; i < n; ++i) {
       const int cnt = nl.count(i);
       std::uint32_t* rec_of = s.slot_record.data() + nl.slot(i, 0);
       double osum = 0;
@@ -332,7 +337,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   });
   // Each free particle gathers its pairs: the heat all to it when its partner is fixed, half
   // otherwise; conduction only between free particles.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static, kGatherChunk)
   for (std::size_t i = 0; i < n; ++i) {
     s.heat_viscous[i] = s.heat_conduction[i] = 0;
     if (p.fixed[i]) continue;
@@ -372,7 +377,7 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
     rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
   });
   // Half to each particle, all of it to the free one when its partner is fixed.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static, kGatherChunk)
   for (std::size_t i = 0; i < n; ++i) {
     s.heat_friction[i] = 0;
     if (p.fixed[i]) continue;
