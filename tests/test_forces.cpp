@@ -270,7 +270,7 @@ void check_neighbor_list(double width, double thickness) {
         continue;
       }
       if (d < cut - 1e-6) { EXPECT_TRUE(listed(i, j)) << i << " " << j; ++expected_pairs; }
-      if (d > cut + 1e-4) EXPECT_FALSE(listed(i, j)) << i << " " << j;
+      if (d > cut + 1e-4) { EXPECT_FALSE(listed(i, j)) << i << " " << j; }
     }
     for (int k = 0; k < nl.count(i); ++k) {
       const std::int32_t j = r[k];

@@ -141,13 +141,9 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
   }
 }
 
-namespace {
-constexpr std::size_t kGatherChunk = 256;  // particles per chunk of the per-particle gathers
-}  // namespace
-
 void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
                       const std::vector<Material>* materials) {
-  const std::size_t n = p.size();
+  if (nl.rows() != p.size()) throw std::logic_error("contact pass: the neighbour list is not built for these particles");
   const int nthreads = omp_get_max_threads();
   if (static_cast<int>(s.arenas.size()) < nthreads) s.arenas.resize(nthreads);
   if (nthreads > (1 << (32 - ForceScratch::kArenaBits)) - 1)
@@ -156,16 +152,16 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   bool full = false;
 #pragma omp parallel reduction(|| : full)
   {
-    const int t = omp_get_thread_num();
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
     std::uint32_t used = 0;
     const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
-    // Each pair once, from its lower particle's row; both of its slots name the record. The
-    // pairs crowd where the projectile is, so the rows are dealt out in chunks: any thread may
-    // fill any record, and the gathers below sum in row order, so the result does not depend on
-    // which did (the pair loops of the later passes run over the arenas, balanced the same way).
-#pragma omp for schedule(dynamic, 256)
-    for (std::size_t i = 0; i < n; ++i) {
+    // Each pair once, from its lower particle's row; both of its slots name the record. Each
+    // thread takes a contiguous share of the rows, balanced by their listed entries
+    // (NeighborList::share), the same share in every pass: its records sit in its arena in
+    // particle order, and the later passes find them, and its particles, in its cache.
+    const auto [o0, o1] = nl.share(t, nt, NeighborList::Work::rows);
+    for (std::size_t i = o0; i < o1; ++i) {
       const std::int32_t* row = nl.row(i);
       const int cnt = nl.count(i);
       const Quat qi = p.orientation(i);
@@ -206,10 +202,9 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     s.arena_used[t] = used;
 #pragma omp barrier
     // Each particle's volume from all of its pairs (both halves of its row), and its row packed
-    // to the records it touches, for the gathers of the later passes. (The gathers deal the
-    // particles out in interleaved chunks: the touching pairs crowd in one region.)
-#pragma omp for schedule(static, kGatherChunk)
-    for (std::size_t i = 0; i < n; ++i) {
+    // to the records it touches, for the gathers of the later passes.
+    const auto [g0, g1] = nl.share(t, nt, NeighborList::Work::rows);
+    for (std::size_t i = g0; i < g1; ++i) {
       const int cnt = nl.count(i);
       std::uint32_t* rec_of = s.slot_record.data() + nl.slot(i, 0);
       double osum = 0;
@@ -232,8 +227,10 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
 }
 
 namespace {
-// Runs body(record) over every record in use, each arena by one thread (the thread that filled
-// it, when the thread count is that of compute_overlaps).
+// Runs body(record) over every record in use, each arena by the thread that filled it (when
+// the thread count is that of compute_overlaps), so a thread works on the records, and the
+// particles, that it has in its cache. (Dealing the records out in chunks of 64 instead, for
+// balance, was measured slower: contact pass 14.6 -> 17.7 ns on `weft bench --size-cm 7`.)
 template <class Body>
 inline void for_each_pair(ForceScratch& s, Body&& body) {
   const int narenas = static_cast<int>(s.arena_used.size());
@@ -251,7 +248,6 @@ inline void for_each_pair(ForceScratch& s, Body&& body) {
 
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s) {
-  const std::size_t n = p.size();
   const double w = law.overlap_share;
   // (s.eos_stiffness, each particle's bulk stiffness, comes from compute_overlaps.)
   const ContactFriction& fr = law.friction;
@@ -337,10 +333,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   });
   // Each free particle gathers its pairs: the heat all to it when its partner is fixed, half
   // otherwise; conduction only between free particles.
-#pragma omp parallel for schedule(static, kGatherChunk)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel
+  {
+   const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
+   for (std::size_t i = g0; i < g1; ++i) {
     s.heat_viscous[i] = s.heat_conduction[i] = 0;
-    if (p.fixed[i]) continue;
+    if (p.fixed[i] || s.pair_count[i] == 0) continue;  // (most of the fabric: no contact to add)
     const std::int32_t self = static_cast<std::int32_t>(i);
     Vec3 f{}, t{};
     double stiff = 0, heat = 0, conducted = 0;
@@ -360,11 +358,11 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
     p.stiffness[i] += stiff;
     s.heat_viscous[i] = heat;
     s.heat_conduction[i] = conducted;
+   }
   }
 }
 
 void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s) {
-  const std::size_t n = p.size();
   // Each sliding pair once: its friction force times the slip it works against, the mean over
   // the coming step (the same from either particle: both flip sign).
   for_each_pair(s, [&](ForceScratch::PairRecord& rec) {
@@ -377,8 +375,10 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
     rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
   });
   // Half to each particle, all of it to the free one when its partner is fixed.
-#pragma omp parallel for schedule(static, kGatherChunk)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel
+  {
+   const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
+   for (std::size_t i = g0; i < g1; ++i) {
     s.heat_friction[i] = 0;
     if (p.fixed[i]) continue;
     const std::int32_t self = static_cast<std::int32_t>(i);
@@ -388,6 +388,7 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
       heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
     }
     s.heat_friction[i] = heat;
+   }
   }
 }
 

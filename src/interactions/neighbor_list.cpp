@@ -27,10 +27,10 @@ inline std::size_t within_cut(const float* sx, const float* sy, const float* sz,
   for (std::int32_t k = k0; k < k1; k += 8) {
     const int left = k1 - k;
     const __mmask8 m = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1);
-    const __m512d dx = _mm512_sub_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sx + k)), X);
-    const __m512d dy = _mm512_sub_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sy + k)), Y);
-    const __m512d dz = _mm512_sub_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sz + k)), Z);
-    const __m512d cut = _mm512_add_pd(_mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, sr + k)), R);
+    const __m512d dx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sx + k)), X);
+    const __m512d dy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sy + k)), Y);
+    const __m512d dz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sz + k)), Z);
+    const __m512d cut = _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sr + k)), R);
     const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
     const __mmask8 pass = _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LE_OQ);
     _mm256_mask_compressstoreu_epi32(out + cnt, pass, _mm256_add_epi32(_mm256_set1_epi32(k), lane));
@@ -56,8 +56,23 @@ std::size_t NeighborList::pairs() const {
 std::size_t NeighborList::bytes() const {
   return (list_.capacity() + mirror_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity()) * sizeof(std::int32_t) +
-         offset_.capacity() * sizeof(std::int64_t) +
+         (offset_.capacity() + owned_.capacity()) * sizeof(std::int64_t) +
          (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + thread_rows_bytes();
+}
+
+std::size_t NeighborList::split(int t, int nt, Work w) const {
+  const std::size_t n = offset_.empty() ? 0 : offset_.size() - 1;
+  if (t <= 0 || n == 0) return 0;
+  if (t >= nt) return n;
+  const std::vector<std::int64_t>& prefix = w == Work::rows ? offset_ : owned_;
+  auto cost = [&](std::size_t i) { return prefix[i] + kParticleCost * static_cast<std::int64_t>(i); };
+  const std::int64_t target = cost(n) * t / nt;
+  std::size_t lo = 0, hi = n;  // the first i with cost(i) >= target
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (cost(mid) < target) lo = mid + 1; else hi = mid;
+  }
+  return lo;
 }
 
 bool NeighborList::needs_rebuild(const ParticleState& p) const {
@@ -229,6 +244,16 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     }
   }
   longest_row_ = longest;
+  // Each row's first partner above its particle, and the prefix sums of the owned entries.
+  above_.resize(n);
+  owned_.resize(n + 1);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t* r = row(i);
+    above_[i] = static_cast<std::int32_t>(std::upper_bound(r, r + count(i), static_cast<std::int32_t>(i)) - r);
+  }
+  owned_[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) owned_[i + 1] = owned_[i] + (count(i) - above_[i]);
   // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Each slot
   // is written once, by the lower particle of its pair.
   if (list_.size() >= std::numeric_limits<std::uint32_t>::max())
