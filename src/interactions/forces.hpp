@@ -36,7 +36,7 @@ struct ForceScratch {
   // (i < j in the record) and read by both particles: the pair loops evaluate each pair once, over
   // the records, and each particle gathers its share (the partner's share of a force is exactly
   // its negative). Only about a third of the listed pairs touch, so the records live in per-thread
-  // arenas (each thread appends those of the rows it was dealt in compute_overlaps).
+  // arenas (each thread appends those of its share of the rows, NeighborList::share).
   struct PairRecord {
     std::int32_t i, j;        // the pair, i < j
     // pass 1 (compute_overlaps): the overlap and its gradients
