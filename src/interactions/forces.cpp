@@ -335,30 +335,30 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   // otherwise; conduction only between free particles.
 #pragma omp parallel
   {
-   const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
-   for (std::size_t i = g0; i < g1; ++i) {
-    s.heat_viscous[i] = s.heat_conduction[i] = 0;
-    if (p.fixed[i] || s.pair_count[i] == 0) continue;  // (most of the fabric: no contact to add)
-    const std::int32_t self = static_cast<std::int32_t>(i);
-    Vec3 f{}, t{};
-    double stiff = 0, heat = 0, conducted = 0;
-    for (int m = 0; m < s.pair_count[i]; ++m) {
-      const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-      const bool lower = rec.i == self;  // i is the record's i
-      const std::int32_t j = lower ? rec.j : rec.i;
-      const double sign = lower ? 1.0 : -1.0;
-      f += Vec3{rec.fx, rec.fy, rec.fz} * sign;
-      t += lower ? Vec3{rec.tix, rec.tiy, rec.tiz} : Vec3{rec.tjx, rec.tjy, rec.tjz};
-      stiff += rec.kc;
-      heat += (p.fixed[j] ? 1.0 : 0.5) * rec.heat;
-      if (!p.fixed[j]) conducted += sign * rec.conducted;
+    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
+    for (std::size_t i = g0; i < g1; ++i) {
+      s.heat_viscous[i] = s.heat_conduction[i] = 0;
+      if (p.fixed[i] || s.pair_count[i] == 0) continue;  // (most of the fabric: no contact to add)
+      const std::int32_t self = static_cast<std::int32_t>(i);
+      Vec3 f{}, t{};
+      double stiff = 0, heat = 0, conducted = 0;
+      for (int m = 0; m < s.pair_count[i]; ++m) {
+        const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
+        const bool lower = rec.i == self;  // i is the record's i
+        const std::int32_t j = lower ? rec.j : rec.i;
+        const double sign = lower ? 1.0 : -1.0;
+        f += Vec3{rec.fx, rec.fy, rec.fz} * sign;
+        t += lower ? Vec3{rec.tix, rec.tiy, rec.tiz} : Vec3{rec.tjx, rec.tjy, rec.tjz};
+        stiff += rec.kc;
+        heat += (p.fixed[j] ? 1.0 : 0.5) * rec.heat;
+        if (!p.fixed[j]) conducted += sign * rec.conducted;
+      }
+      p.fx[i] += f.x; p.fy[i] += f.y; p.fz[i] += f.z;
+      p.tx[i] += t.x; p.ty[i] += t.y; p.tz[i] += t.z;
+      p.stiffness[i] += stiff;
+      s.heat_viscous[i] = heat;
+      s.heat_conduction[i] = conducted;
     }
-    p.fx[i] += f.x; p.fy[i] += f.y; p.fz[i] += f.z;
-    p.tx[i] += t.x; p.ty[i] += t.y; p.tz[i] += t.z;
-    p.stiffness[i] += stiff;
-    s.heat_viscous[i] = heat;
-    s.heat_conduction[i] = conducted;
-   }
   }
 }
 
@@ -377,18 +377,18 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
   // Half to each particle, all of it to the free one when its partner is fixed.
 #pragma omp parallel
   {
-   const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
-   for (std::size_t i = g0; i < g1; ++i) {
-    s.heat_friction[i] = 0;
-    if (p.fixed[i]) continue;
-    const std::int32_t self = static_cast<std::int32_t>(i);
-    double heat = 0;
-    for (int m = 0; m < s.pair_count[i]; ++m) {
-      const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-      heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
+    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
+    for (std::size_t i = g0; i < g1; ++i) {
+      s.heat_friction[i] = 0;
+      if (p.fixed[i]) continue;
+      const std::int32_t self = static_cast<std::int32_t>(i);
+      double heat = 0;
+      for (int m = 0; m < s.pair_count[i]; ++m) {
+        const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
+        heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
+      }
+      s.heat_friction[i] = heat;
     }
-    s.heat_friction[i] = heat;
-   }
   }
 }
 
