@@ -51,7 +51,7 @@ TEST(EquationOfState, AffineFormMatchesPressureAndStiffness) {
                                      EquationOfState::of(PolynomialEos::silica_table_5_1())}) {
     ASSERT_TRUE(eos.affine_in_energy());
     for (double mu : {-0.03, 0.0, 0.02, 0.15, 0.4}) {
-      const MieGruneisen::Affine c = eos.affine(mu);
+      const AffineInEnergy c = eos.affine(mu);
       for (double u : {0.0, 0.0007, 0.003}) {
         const double P = eos.pressure(mu, u), k = eos.stiffness(mu, u);
         EXPECT_NEAR(c.a + c.b * u, P, 1e-12 + 1e-12 * std::abs(P)) << "mu " << mu << " u " << u;

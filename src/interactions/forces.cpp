@@ -113,22 +113,17 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
   const double inv_m = 1.0 / p.mass[i];
   const double P0 = p.pressure[i];
   const double U0 = p.internal_energy[i];
-  double U, P, dP_dmu;
-  if (eos.affine_in_energy()) {  // one evaluation of the law at this mu
-    const MieGruneisen::Affine c = eos.affine(mu);
-    const double Pstar = std::max(0.0, c.a + c.b * ((U0 - P0 * dV) * inv_m));
-    U = U0 - 0.5 * (P0 + Pstar) * dV;
-    P = std::max(0.0, c.a + c.b * (U * inv_m));
-    dP_dmu = c.da + c.db * (U * inv_m);
-  } else {
-    const double Pstar = eos.clipped_pressure(mu, (U0 - P0 * dV) * inv_m);
-    U = U0 - 0.5 * (P0 + Pstar) * dV;
-    P = eos.clipped_pressure(mu, U * inv_m);
-    dP_dmu = eos.stiffness(mu, U * inv_m);
-  }
+  // The law at this mu: evaluated once where it is affine in the energy.
+  const bool affine = eos.affine_in_energy();
+  const AffineInEnergy c = affine ? eos.affine(mu) : AffineInEnergy{};
+  auto pressure = [&](double u) { return affine ? std::max(0.0, c.a + c.b * u) : eos.clipped_pressure(mu, u); };
+  const double Pstar = pressure((U0 - P0 * dV) * inv_m);
+  const double U = U0 - 0.5 * (P0 + Pstar) * dV;
+  const double u = U * inv_m;
   p.internal_energy[i] = U;
-  p.pressure[i] = P;
+  p.pressure[i] = pressure(u);
   p.vol_prev[i] = V;
+  const double dP_dmu = affine ? c.da + c.db * u : eos.stiffness(mu, u);
   s.eos_stiffness[i] = dP_dmu * p.vol_ref[i] * inv_V * inv_V;  // -dP/dV = dP/dmu V_ref / V^2
 }
 
@@ -160,8 +155,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     // thread takes a contiguous share of the rows, balanced by their listed entries
     // (NeighborList::share), the same share in every pass: its records sit in its arena in
     // particle order, and the later passes find them, and its particles, in its cache.
-    const auto [o0, o1] = nl.share(t, nt, NeighborList::Work::rows);
-    for (std::size_t i = o0; i < o1; ++i) {
+    const auto [i0, i1] = nl.share(t, nt);
+    for (std::size_t i = i0; i < i1; ++i) {
       const std::int32_t* row = nl.row(i);
       const int cnt = nl.count(i);
       const Quat qi = p.orientation(i);
@@ -203,8 +198,7 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
 #pragma omp barrier
     // Each particle's volume from all of its pairs (both halves of its row), and its row packed
     // to the records it touches, for the gathers of the later passes.
-    const auto [g0, g1] = nl.share(t, nt, NeighborList::Work::rows);
-    for (std::size_t i = g0; i < g1; ++i) {
+    for (std::size_t i = i0; i < i1; ++i) {
       const int cnt = nl.count(i);
       std::uint32_t* rec_of = s.slot_record.data() + nl.slot(i, 0);
       double osum = 0;
@@ -335,7 +329,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   // otherwise; conduction only between free particles.
 #pragma omp parallel
   {
-    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
+    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads());
     for (std::size_t i = g0; i < g1; ++i) {
       s.heat_viscous[i] = s.heat_conduction[i] = 0;
       if (p.fixed[i] || s.pair_count[i] == 0) continue;  // (most of the fabric: no contact to add)
@@ -377,7 +371,7 @@ void compute_friction_heat(const ParticleState& p, const NeighborList& nl, doubl
   // Half to each particle, all of it to the free one when its partner is fixed.
 #pragma omp parallel
   {
-    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads(), NeighborList::Work::rows);
+    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads());
     for (std::size_t i = g0; i < g1; ++i) {
       s.heat_friction[i] = 0;
       if (p.fixed[i]) continue;

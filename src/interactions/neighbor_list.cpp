@@ -54,18 +54,18 @@ std::size_t NeighborList::pairs() const {
 }
 
 std::size_t NeighborList::bytes() const {
-  return (list_.capacity() + mirror_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
+  return (list_.capacity() + mirror_.capacity() + above_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity()) * sizeof(std::int32_t) +
-         (offset_.capacity() + owned_.capacity()) * sizeof(std::int64_t) +
+         offset_.capacity() * sizeof(std::int64_t) +
          (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + thread_rows_bytes();
 }
 
-std::size_t NeighborList::split(int t, int nt, Work w) const {
-  const std::size_t n = offset_.empty() ? 0 : offset_.size() - 1;
+std::size_t NeighborList::split(int t, int nt) const {
+  const std::size_t n = rows();
   if (t <= 0 || n == 0) return 0;
   if (t >= nt) return n;
-  const std::vector<std::int64_t>& prefix = w == Work::rows ? offset_ : owned_;
-  auto cost = [&](std::size_t i) { return prefix[i] + kParticleCost * static_cast<std::int64_t>(i); };
+  // offset_ is the prefix sum of the row lengths
+  auto cost = [&](std::size_t i) { return offset_[i] + kParticleCost * static_cast<std::int64_t>(i); };
   const std::int64_t target = cost(n) * t / nt;
   std::size_t lo = 0, hi = n;  // the first i with cost(i) >= target
   while (lo < hi) {
@@ -106,6 +106,9 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     rmax = std::max(rmax, reach[i] + h + 3.0 * kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
+  // The search radius in the cut-off test, in single precision: the one value both rows of a pair
+  // use for each particle, so j lists i exactly when i lists j.
+  auto search_radius = [&](std::size_t i) { return static_cast<float>(reach[i] + hb_[i] + kSlack); };
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
   // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
   // about as many cells as the sheet has particles per layer.
@@ -137,7 +140,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     for (auto it = b0; it != b1; ++it) {
       const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
       sx_[k] = static_cast<float>(p.x[*it]); sy_[k] = static_cast<float>(p.y[*it]); sz_[k] = static_cast<float>(p.z[*it]);
-      sr_[k] = static_cast<float>(reach[*it] + hb_[*it] + kSlack);
+      sr_[k] = search_radius(*it);
     }
   }
   offset_.resize(n + 1);
@@ -172,7 +175,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         // The cut-off test below is symmetric to the bit: both positions and both radii are the
         // single-precision copies, so j lists i exactly when i lists j (the mirror slots need it).
         const double xf = xb_[i], yf = yb_[i], zf = zb_[i];
-        const double rf = static_cast<float>(reach[i] + hb_[i] + kSlack);
+        const double rf = search_radius(i);
         // candidate ranges of the 3 x 3 columns around i, within the z window
         std::int32_t k0[9], k1[9];
         int ncol = 0;
@@ -244,16 +247,13 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     }
   }
   longest_row_ = longest;
-  // Each row's first partner above its particle, and the prefix sums of the owned entries.
+  // Each row's first partner above its particle.
   above_.resize(n);
-  owned_.resize(n + 1);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t* r = row(i);
     above_[i] = static_cast<std::int32_t>(std::upper_bound(r, r + count(i), static_cast<std::int32_t>(i)) - r);
   }
-  owned_[0] = 0;
-  for (std::size_t i = 0; i < n; ++i) owned_[i + 1] = owned_[i] + (count(i) - above_[i]);
   // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Each slot
   // is written once, by the lower particle of its pair.
   if (list_.size() >= std::numeric_limits<std::uint32_t>::max())

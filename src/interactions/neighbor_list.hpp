@@ -42,12 +42,11 @@ class NeighborList {
   // Rows are sorted, so the partners above i are the row's tail from here: the pairs whose lower
   // particle is i, which the pair loops evaluate once for both particles.
   std::int32_t first_above(std::size_t i) const { return above_[i]; }
-  // Thread t's share [first, last) of the particles for a loop over whole rows (rows) or over the
-  // pairs each particle owns (owned): contiguous ranges, so each thread streams through its part
-  // of every array, split where the listed entries (plus a fixed cost per particle) balance. The
-  // pairs crowd where the projectile is, so equal particle counts would leave a thread idle.
-  enum class Work { rows, owned };
-  std::pair<std::size_t, std::size_t> share(int t, int nt, Work w) const { return {split(t, nt, w), split(t + 1, nt, w)}; }
+  // Thread t's share [first, last) of the particles for the contact passes: contiguous ranges, so
+  // each thread streams through its part of every array, split where the listed entries (plus a
+  // fixed cost per particle) balance. The pairs crowd where the projectile is, so equal particle
+  // counts would leave a thread idle.
+  std::pair<std::size_t, std::size_t> share(int t, int nt) const { return {split(t, nt), split(t + 1, nt)}; }
   std::size_t slots() const { return list_.size(); }
   int longest_row() const { return longest_row_; }
   std::size_t pairs() const;  // total row entries (each pair counted twice)
@@ -60,9 +59,8 @@ class NeighborList {
   std::vector<std::int32_t> list_;
   std::vector<std::uint32_t> mirror_;  // per slot: the same pair's slot in the partner's row
   std::vector<std::int32_t> above_;    // per row: where the partners above the row's particle start
-  std::vector<std::int64_t> owned_;    // prefix sums of the rows' owned entries (count - above)
   static constexpr std::int64_t kParticleCost = 4;  // a particle's own work, in listed entries
-  std::size_t split(int t, int nt, Work w) const;
+  std::size_t split(int t, int nt) const;  // the first particle of thread t's share
   // Positions at the last build and each particle's h_i, in single precision: the rebuild test
   // keeps a margin (kSlack) larger than their rounding, so it stays conservative.
   std::vector<float> xb_, yb_, zb_, hb_;

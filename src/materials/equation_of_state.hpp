@@ -60,15 +60,11 @@ struct EquationOfState {
     }
   }
   // The Mie-Grueneisen and the polynomial laws are affine in the specific internal energy at a
-  // fixed compression (P = a + b u, dP/dmu = da + db u), so a compression step needs one
-  // evaluation of a, b, da, db; the mixture is not (its energy split depends on mu and u).
+  // fixed compression (AffineInEnergy), so a compression step needs one evaluation of the law;
+  // the mixture is not (its energy split between the constituents depends on mu and u).
   bool affine_in_energy() const { return kind != EosKind::mixture; }
-  MieGruneisen::Affine affine(double mu) const {  // only where affine_in_energy()
-    if (kind == EosKind::polynomial) {
-      const PolynomialEos::Affine c = poly.affine(mu);
-      return {c.a, c.b, c.da, c.db};
-    }
-    return mg.affine(mu);
+  AffineInEnergy affine(double mu) const {  // only where affine_in_energy()
+    return kind == EosKind::polynomial ? poly.affine(mu) : mg.affine(mu);
   }
   double reference_density() const {
     switch (kind) {

@@ -4,6 +4,8 @@
 //   K1 = rho0 c0^2, K2 = K1 (2s - 1), K3 = K1 (s - 1)(3s - 1).
 #include <algorithm>
 
+#include "materials/affine_in_energy.hpp"
+
 namespace weft {
 
 struct MieGruneisen {
@@ -47,12 +49,8 @@ struct MieGruneisen {
     return hugoniot_slope(mu) * (1.0 - 0.5 * gamma * mu) - 0.5 * gamma * hugoniot(mu) +
            gamma * rho0 * (u - u0);
   }
-  // At fixed mu the law is affine in u: P = a + b u and dP/dmu = da + db u (the same numbers as
-  // pressure() and stiffness(), for a caller that needs several energies at one compression).
-  struct Affine {
-    double a, b, da, db;
-  };
-  constexpr Affine affine(double mu) const {
+  // At fixed mu the law is affine in u (the same numbers as pressure() and stiffness()).
+  constexpr AffineInEnergy affine(double mu) const {
     const double h = hugoniot(mu), f = 1.0 - 0.5 * gamma * mu;
     return {h * f - gamma * rho0 * (1.0 + mu) * u0, gamma * rho0 * (1.0 + mu),
             hugoniot_slope(mu) * f - 0.5 * gamma * h - gamma * rho0 * u0, gamma * rho0};

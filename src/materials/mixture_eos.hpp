@@ -60,23 +60,13 @@ struct ConstituentLaw {
   }
 
   double rho0() const { return form == Form::polynomial ? poly.rho0 : mg.rho0; }
-  // a(mu) and da/dmu.
-  double a(double mu) const {
-    if (form == Form::polynomial) return poly.cold(mu);
-    return mg.hugoniot(mu) * (1.0 - 0.5 * mg.gamma * mu) - mg.gamma * mg.rho0 * (1.0 + mu) * mg.u0;
-  }
-  double da(double mu) const {
-    if (form == Form::polynomial) return poly.cold_slope(mu);
-    return mg.hugoniot_slope(mu) * (1.0 - 0.5 * mg.gamma * mu) - 0.5 * mg.gamma * mg.hugoniot(mu) -
-           mg.gamma * mg.rho0 * mg.u0;
-  }
-  // b(mu) = dP/du and db/dmu.
-  double b(double mu) const {
-    return form == Form::polynomial ? poly.energy_coefficient(mu) : mg.gamma * mg.rho0 * (1.0 + mu);
-  }
-  double db(double mu) const {
-    return form == Form::polynomial ? poly.energy_coefficient_slope(mu) : mg.gamma * mg.rho0;
-  }
+  // The constituent's law in its affine form at mu (AffineInEnergy): a(mu), da/dmu, b(mu) = dP/du
+  // and db/dmu.
+  AffineInEnergy affine(double mu) const { return form == Form::polynomial ? poly.affine(mu) : mg.affine(mu); }
+  double a(double mu) const { return affine(mu).a; }
+  double da(double mu) const { return affine(mu).da; }
+  double b(double mu) const { return affine(mu).b; }
+  double db(double mu) const { return affine(mu).db; }
   double pressure(double mu, double u) const { return a(mu) + b(mu) * u; }
   // Temperature ratio along the reference isentrope, theta(mu) = T_s(mu) / T_s(0), closed form:
   // Mie-Grueneisen (Gamma rho = Gamma rho0 (1 + mu)): (1 + mu)^Gamma; polynomial, y = 1 + mu:

@@ -6,6 +6,8 @@
 // mu (the reference gives no separate tension branch); contact pressures are clipped at zero anyway.
 #include <algorithm>
 
+#include "materials/affine_in_energy.hpp"
+
 namespace weft {
 
 struct PolynomialEos {
@@ -37,11 +39,8 @@ struct PolynomialEos {
   constexpr double stiffness(double mu, double u) const {
     return cold_slope(mu) + energy_coefficient_slope(mu) * u;
   }
-  // At fixed mu the law is affine in u: P = a + b u and dP/dmu = da + db u.
-  struct Affine {
-    double a, b, da, db;
-  };
-  constexpr Affine affine(double mu) const {
+  // At fixed mu the law is affine in u (the same numbers as pressure() and stiffness()).
+  constexpr AffineInEnergy affine(double mu) const {
     return {cold(mu), energy_coefficient(mu), cold_slope(mu), energy_coefficient_slope(mu)};
   }
 };
