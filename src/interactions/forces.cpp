@@ -400,9 +400,9 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
     const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
     const double eps = TensionBar::strain(l, l0);          // eq 4.30
     const double T = TensionBar::tension(V0, E, dmg, l, l0);
-    const Vec3 f = T > 0 ? d * (T / l) : Vec3{};           // on i; -f on j
+    const Vec3 f = d * (l > 0 ? T / l : 0.0);              // on i; -f on j (T >= 0)
     const Quat ei = p.orientation(i);
-    const Quat ej = RotationalPenalty::aligned(ei, p.orientation(j));
+    const Quat ej = p.orientation(j);
     const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
     s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
     s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;

@@ -3,6 +3,8 @@
 //   V0 phi = V0 (1 - d) kappa mu (e_i - e_j)^T (e_i - e_j)
 // e are unit quaternions (Euler parameters). e and -e are the same rotation, so e_j is taken with
 // the sign that minimises |e_i - e_j| (model.md). kappa is a dimensionless penalty stiffness.
+#include <cmath>
+
 #include "core/vec3.hpp"
 
 namespace weft {
@@ -10,8 +12,10 @@ namespace weft {
 struct RotationalPenalty {
   double kappa = 0.1;
 
+  // (copysign, not a comparison: the compiler made that a branch, which the random signs of the
+  // integrated quaternions mispredicted; at ei . ej = 0 both signs give the same energy.)
   static Quat aligned(const Quat& ei, const Quat& ej) {
-    const double s = ei.dot(ej) < 0 ? -1.0 : 1.0;  // a select, not a branch (vectorises)
+    const double s = std::copysign(1.0, ei.dot(ej));
     return {s * ej.w, s * ej.x, s * ej.y, s * ej.z};
   }
   // Energy V0 phi of one bond.
@@ -24,11 +28,13 @@ struct RotationalPenalty {
   // G = dV/de_i = 2 V0 (1-d) kappa mu (e_i - e_j); for a world-frame rotation dtheta,
   // de_i = (1/2) [0, dtheta] e_i, so the torque is -(1/2) vec(G e_i^*) = (1/2) c vec(e_j e_i^*)
   // with c = 2 V0 (1-d) kappa mu (the e_i e_i^* term has no vector part).
+  // The sign of the alignment is folded into c; vec(e_j e_i^*) = w_i v_j - w_j v_i - v_j x v_i.
   Vec3 torque_on_i(double V0, double mu, double d, const Quat& ei, const Quat& ej_raw) const {
-    const Quat ej = aligned(ei, ej_raw);
-    const double c = V0 * (1.0 - d) * kappa * mu;
-    const Quat p = ej * ei.conj();
-    return {c * p.x, c * p.y, c * p.z};
+    const double c = std::copysign(V0 * (1.0 - d) * kappa * mu, ei.dot(ej_raw));
+    const Quat& ej = ej_raw;
+    return {c * (ei.w * ej.x - ej.w * ei.x - (ej.y * ei.z - ej.z * ei.y)),
+            c * (ei.w * ej.y - ej.w * ei.y - (ej.z * ei.x - ej.x * ei.z)),
+            c * (ei.w * ej.z - ej.w * ei.z - (ej.x * ei.y - ej.y * ei.x))};
   }
   // Small-angle torsional stiffness dTorque/dangle of one bond (for the stable time step):
   // |e_i - e_j|^2 ~ theta^2 / 4 so the energy is c theta^2 / 4 and the stiffness c / 2.
