@@ -22,7 +22,7 @@ auto bar_arrays(S& s) {
 template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.inv_a2, &s.inv_b2, &s.inv_c2, &s.reach, &s.inertial_mass,
-                    &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_friction, &s.heat_conduction,
+                    &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_conduction,
                     &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k};
 }
 }  // namespace
@@ -71,7 +71,7 @@ inline Vec3 inverse_square_axes(const ForceScratch& s, std::size_t i) { return {
 // model). Computed from j's row, n flips sign and the levers swap, so the contact point is the same.
 struct ContactPoint {
   Vec3 n, rci, rcj;  // unit i -> j; levers from c_i and from c_j to the contact point
-  double dist = 0;
+  double dist = 0, lev_i = 0, lev_j = 0;
 };
 // From the separation d = c_j - c_i and its length (already at hand in the contact pass).
 inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch::PairRecord& rec) {
@@ -81,14 +81,19 @@ inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch
   const double ri = rec.rdi, rj = rec.rdj, d2 = c.dist * c.dist;
   const double lev_i = (d2 + ri * ri - rj * rj) / (2.0 * c.dist);
   const double lev_j = (d2 + rj * rj - ri * ri) / (2.0 * c.dist);
+  c.lev_i = lev_i;
+  c.lev_j = lev_j;
   c.rci = c.n * lev_i;
   c.rcj = c.n * (-lev_j);
   return c;
 }
-inline ContactPoint contact_point(const ParticleState& p, const ForceScratch::PairRecord& rec) {
-  const std::int32_t i = rec.i, j = rec.j;
-  const Vec3 d = Vec3{p.x[j], p.y[j], p.z[j]} - Vec3{p.x[i], p.y[i], p.z[i]};
-  return contact_point(d, std::sqrt(dot(d, d)), rec);
+// The contact point pass 2 stored with the friction force (single precision).
+inline ContactPoint stored_contact_point(const ForceScratch::PairRecord& rec) {
+  ContactPoint c;
+  c.n = Vec3{rec.nx, rec.ny, rec.nz};
+  c.rci = c.n * static_cast<double>(rec.lev_i);
+  c.rcj = c.n * static_cast<double>(-rec.lev_j);
+  return c;
 }
 // Slip of i relative to j at the contact point, for the given velocities (eqs 5.38-5.40 with the
 // rotational velocities at the contact point).
@@ -315,6 +320,9 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           ps.frx = static_cast<float>(r.force.x);  // for the heat (compute_friction_heat)
           ps.fry = static_cast<float>(r.force.y);
           ps.frz = static_cast<float>(r.force.z);
+          ps.nx = static_cast<float>(cp.n.x); ps.ny = static_cast<float>(cp.n.y); ps.nz = static_cast<float>(cp.n.z);
+          ps.lev_i = static_cast<float>(cp.lev_i);
+          ps.lev_j = static_cast<float>(cp.lev_j);
         }
       }
     }
@@ -356,34 +364,19 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   }
 }
 
-void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s) {
+void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {
   // Each sliding pair once: its friction force times the slip it works against, the mean over
-  // the coming step (the same from either particle: both flip sign).
+  // the coming step (the same from either particle: both flip sign), at the contact point where
+  // pass 2 applied it (the positions have not moved since).
   for_each_pair(s, [&](ForceScratch::PairRecord& rec) {
     const Vec3 f{rec.frx, rec.fry, rec.frz};
     if (f.x == 0 && f.y == 0 && f.z == 0) return;
     const std::int32_t i = rec.i, j = rec.j;
-    const ContactPoint cp = contact_point(p, rec);
+    const ContactPoint cp = stored_contact_point(rec);
     const Vec3 gbar = contact_slip(cp, Vec3{p.vx[i], p.vy[i], p.vz[i]}, Vec3{s.wx[i], s.wy[i], s.wz[i]},
                                    Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
     rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
   });
-  // Half to each particle, all of it to the free one when its partner is fixed.
-#pragma omp parallel
-  {
-    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads());
-    for (std::size_t i = g0; i < g1; ++i) {
-      s.heat_friction[i] = 0;
-      if (p.fixed[i]) continue;
-      const std::int32_t self = static_cast<std::int32_t>(i);
-      double heat = 0;
-      for (int m = 0; m < s.pair_count[i]; ++m) {
-        const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-        heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
-      }
-      s.heat_friction[i] = heat;
-    }
-  }
 }
 
 void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {

@@ -20,7 +20,7 @@ struct ForceScratch {
   std::vector<double> reach;                          // max semi-axis
   std::vector<double> inertial_mass;                  // own mass, rigid body mass, or 0 (= infinite)
   std::vector<double> damage_increment;               // this step's damage increase per particle
-  std::vector<double> heat_damage, heat_viscous, heat_friction;  // this step's heat per particle
+  std::vector<double> heat_damage, heat_viscous;       // this step's heat per particle (friction's: friction_heat_of)
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
   // Per bar: force and torque on its first particle (minus on the second), strain and this
   // step's damage heat per end. (Stored energies are computed on demand: bar_energies().)
@@ -57,6 +57,8 @@ struct ForceScratch {
     float friction_heat;      // the friction's dissipation this step (compute_friction_heat; 0: none)
     float rdi, rdj;           // directional radii of i and j (they place the contact point)
     float frx, fry, frz;      // the friction force on i (0: none), for its heat
+    float nx, ny, nz;         // with it, where it acts: the unit line of centres i -> j and the
+    float lev_i, lev_j;       // levers from c_i and c_j (positions do not change before the heat)
   };
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
   static constexpr int kArenaBits = 24;  // record index within its thread's arena
@@ -123,12 +125,24 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s);
 // The heat of this step's friction (eqs 5.43-5.44): each pair's friction force times the pair's
-// mean slip over the coming step, half to each particle, all of it to the free one when its
-// partner is fixed. Runs after the second half kick, so p.v* hold v(n+1) and s.w* the matching
+// mean slip over the coming step (each particle's share: friction_heat_of). Runs after the second half kick, so p.v* hold v(n+1) and s.w* the matching
 // angular velocities (Simulation::kick): in velocity Verlet, v(n+3/2) = v(n+1/2) + F(n+1) dt / m
 // exactly, so v(n+1) is the mean velocity of the coming step and this is the work the force does.
 // The ledger then closes.
-void compute_friction_heat(const ParticleState& p, const NeighborList& nl, double dt, ForceScratch& s);
+void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s);
+// Particle i's share of this step's friction heat, after compute_friction_heat: half of each of
+// its pairs', all of it when the partner is fixed (0 for a fixed particle). Gathered where the
+// heat is deposited, in the same loop.
+inline double friction_heat_of(const ParticleState& p, const NeighborList& nl, const ForceScratch& s, std::size_t i) {
+  if (p.fixed[i]) return 0.0;
+  const std::int32_t self = static_cast<std::int32_t>(i);
+  double heat = 0;
+  for (int m = 0; m < s.pair_count[i]; ++m) {
+    const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
+    heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
+  }
+  return heat;
+}
 // Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
 // released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2).
 // Pass B assigns (not adds) each particle's force, torque and stiffness, so it runs first.
