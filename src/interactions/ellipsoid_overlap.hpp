@@ -23,10 +23,10 @@ struct DirectionalRadius {
 
 namespace detail {
 // From an = A n and s = n^T A n: ds/dd = 2 (A n - s n)/dist, ds/dtheta = 2 (A n) x n,
-// dr/ds = -r^3 / 2.
-inline DirectionalRadius directional_radius_from(const Vec3& an, double s, const Vec3& n, double dist) {
+// dr/ds = -r^3 / 2 (r = s^(-1/2), passed in).
+inline DirectionalRadius directional_radius_from(const Vec3& an, double s, double r, const Vec3& n, double dist) {
   DirectionalRadius out;
-  out.r = 1.0 / std::sqrt(s);
+  out.r = r;
   const double r3 = out.r * out.r * out.r;
   out.grad_d = (an - n * s) * (-r3 / dist);
   out.grad_theta = cross(an, n) * (-r3);
@@ -38,14 +38,31 @@ inline DirectionalRadius directional_radius_from(const Vec3& an, double s, const
 inline DirectionalRadius directional_radius(const Mat3& R, const Vec3& inv_sq, const Vec3& n, double dist) {
   const Vec3 nb = R.transpose_times(n);
   const Vec3 anb{inv_sq.x * nb.x, inv_sq.y * nb.y, inv_sq.z * nb.z};
-  return detail::directional_radius_from(R * anb, dot(nb, anb), n, dist);
+  const double sq = dot(nb, anb);
+  return detail::directional_radius_from(R * anb, sq, 1.0 / std::sqrt(sq), n, dist);
 }
 // The same from the orientation quaternion q (body->world) directly: n into the body frame and
 // A n back by two rotations, so no shape matrix has to be formed or stored.
-inline DirectionalRadius directional_radius(const Quat& q, const Vec3& inv_sq, const Vec3& n, double dist) {
+// In two halves, so a pair whose radii do not reach can be dropped after the first: the radius
+// needs only n in the body frame (one rotation), its gradients A n back in the world (another).
+struct BodyDirection {
+  Vec3 anb;      // A n in the body frame
+  double s = 0;  // n^T A n
+  double r = 0;  // the directional radius s^(-1/2)
+};
+inline BodyDirection body_direction(const Quat& q, const Vec3& inv_sq, const Vec3& n) {
+  BodyDirection b;
   const Vec3 nb = rotate(q.conj(), n);
-  const Vec3 anb{inv_sq.x * nb.x, inv_sq.y * nb.y, inv_sq.z * nb.z};
-  return detail::directional_radius_from(rotate(q, anb), dot(nb, anb), n, dist);
+  b.anb = {inv_sq.x * nb.x, inv_sq.y * nb.y, inv_sq.z * nb.z};
+  b.s = dot(nb, b.anb);
+  b.r = 1.0 / std::sqrt(b.s);
+  return b;
+}
+inline DirectionalRadius directional_radius(const Quat& q, const BodyDirection& b, const Vec3& n, double dist) {
+  return detail::directional_radius_from(rotate(q, b.anb), b.s, b.r, n, dist);
+}
+inline DirectionalRadius directional_radius(const Quat& q, const Vec3& inv_sq, const Vec3& n, double dist) {
+  return directional_radius(q, body_direction(q, inv_sq, n), n, dist);
 }
 
 // A sphere's directional radius is its radius, with zero gradients.

@@ -161,30 +161,38 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     // (NeighborList::share), the same share in every pass: its records sit in its arena in
     // particle order, and the later passes find them, and its particles, in its cache.
     const auto [i0, i1] = nl.share(t, nt);
+    // No record yet for any slot of the share's rows; a touching pair then names its record in
+    // both of its slots (the mirror may be in another thread's rows, hence the barrier).
+    std::fill(s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i0, 0)),
+              s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i1, 0)), ForceScratch::kNoRecord);
+#pragma omp barrier
     for (std::size_t i = i0; i < i1; ++i) {
       const std::int32_t* row = nl.row(i);
       const int cnt = nl.count(i);
       const Quat qi = p.orientation(i);
       const Vec3 inv_sq_i = inverse_square_axes(s, i);
       for (int k = nl.first_above(i); k < cnt; ++k) {
-        const std::size_t slot = nl.slot(i, k), mirror = nl.mirror(slot);
         const std::int32_t j = row[k];
         const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
         const double dist2 = dot(d, d);
         const double reach = s.reach[i] + s.reach[j];
-        s.slot_record[slot] = s.slot_record[mirror] = ForceScratch::kNoRecord;
         if (dist2 >= reach * reach || dist2 <= 0) continue;
         const double dist = std::sqrt(dist2);
         const Vec3 nrm = d / dist;
-        const DirectionalRadius ri = directional_radius(qi, inv_sq_i, nrm, dist);
-        const DirectionalRadius rj = directional_radius(p.orientation(j), inverse_square_axes(s, j), nrm, dist);
-        if (ri.r + rj.r <= dist) continue;
+        // The two directional radii first, their gradients only for a pair they make touch.
+        const Quat qj = p.orientation(j);
+        const BodyDirection bi = body_direction(qi, inv_sq_i, nrm);
+        const BodyDirection bj = body_direction(qj, inverse_square_axes(s, j), nrm);
+        if (bi.r + bj.r <= dist) continue;
+        const DirectionalRadius ri = directional_radius(qi, bi, nrm, dist);
+        const DirectionalRadius rj = directional_radius(qj, bj, nrm, dist);
         const PairOverlap po = pair_overlap(d, dist, ri, rj);
         if (!(po.volume > 0)) continue;
         if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
         // grows rarely (kept between steps)
         if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
-        s.slot_record[slot] = s.slot_record[mirror] = tag | used;
+        const std::size_t slot = nl.slot(i, k);
+        s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
         ForceScratch::PairRecord& ps = arena[used++];
         ps.i = static_cast<std::int32_t>(i);
         ps.j = j;
