@@ -99,7 +99,11 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     lx = std::min(lx, p.x[i]); hx = std::max(hx, p.x[i]);
     ly = std::min(ly, p.y[i]); hy = std::max(hy, p.y[i]);
     const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-    const double h = std::max(h0, std::min(speed * horizon, 10.0 * h0));
+    // where it will be in `horizon` at its last step's acceleration (a particle the stress wave
+    // is setting in motion, at rest now, travels its half-skin in a few steps otherwise)
+    const double accel = std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]) * p.inv_mass[i];
+    const double travel = speed * horizon + 0.5 * accel * horizon * horizon;
+    const double h = std::max(h0, std::min(travel, 10.0 * h0));
     xb_[i] = static_cast<float>(p.x[i]); yb_[i] = static_cast<float>(p.y[i]); zb_[i] = static_cast<float>(p.z[i]);
     hb_[i] = static_cast<float>(h);
     // the widest search radius of any particle, with room for the single-precision cut-off below

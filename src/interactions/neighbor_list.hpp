@@ -6,7 +6,8 @@
 // then gather, so every loop writes only its own entries: no atomics, and the same result for
 // any thread count. Rows are stored compressed (CSR): row i is
 // list[offset[i] .. offset[i+1]), so the per-slot pair data the force loops read is contiguous.
-// Skins are per particle: particle i may move h_i = max(skin / 2, |v_i| horizon) from where it was
+// Skins are per particle: particle i may move h_i = max(skin / 2, |v_i| T + |a_i| T^2 / 2), at most
+// 5 skin, with T the horizon and a_i its last step's acceleration, from where it was
 // at the last build, and the list holds every pair closer than reach_i + reach_j + h_i + h_j, so
 // no pair can come into reach unseen until some particle has moved more than its own h_i, which
 // triggers the next build. The speed term lets the projectile and the fabric riding on it carry
