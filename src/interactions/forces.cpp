@@ -31,13 +31,14 @@ void ForceScratch::resize_particles(std::size_t n) {
   for (auto* v : particle_arrays(*this)) v->assign(n, 0.0);
   contacts.assign(n, 0);
   pair_count.assign(n, 0);
+  eos_current.assign(n, 0);
 }
 std::size_t ForceScratch::bytes() const {
   std::size_t b = 0;
   for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
-  return b + (contacts.capacity() + pair_count.capacity()) * sizeof(std::int32_t) +
+  return b + eos_current.capacity() + (contacts.capacity() + pair_count.capacity()) * sizeof(std::int32_t) +
          (slot_record.capacity() + arena_used.capacity()) * sizeof(std::uint32_t);
 }
 
@@ -130,6 +131,7 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
   p.vol_prev[i] = V;
   const double dP_dmu = affine ? c.da + c.db * u : eos.stiffness(mu, u);
   s.eos_stiffness[i] = dP_dmu * p.vol_ref[i] * inv_V * inv_V;  // -dP/dV = dP/dmu V_ref / V^2
+  s.eos_current[i] = 1;
 }
 
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s) {
@@ -165,53 +167,9 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     // both of its slots (the mirror may be in another thread's rows, hence the barrier).
     std::fill(s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i0, 0)),
               s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i1, 0)), ForceScratch::kNoRecord);
-#pragma omp barrier
-    for (std::size_t i = i0; i < i1; ++i) {
-      const std::int32_t* row = nl.row(i);
-      const int cnt = nl.count(i);
-      const Quat qi = p.orientation(i);
-      const Vec3 inv_sq_i = inverse_square_axes(s, i);
-      for (int k = nl.first_above(i); k < cnt; ++k) {
-        const std::int32_t j = row[k];
-        const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-        const double dist2 = dot(d, d);
-        const double reach = s.reach[i] + s.reach[j];
-        if (dist2 >= reach * reach || dist2 <= 0) continue;
-        const double dist = std::sqrt(dist2);
-        const Vec3 nrm = d / dist;
-        // The two directional radii first, their gradients only for a pair they make touch.
-        const Quat qj = p.orientation(j);
-        const BodyDirection bi = body_direction(qi, inv_sq_i, nrm);
-        const BodyDirection bj = body_direction(qj, inverse_square_axes(s, j), nrm);
-        if (bi.r + bj.r <= dist) continue;
-        const DirectionalRadius ri = directional_radius(qi, bi, nrm, dist);
-        const DirectionalRadius rj = directional_radius(qj, bj, nrm, dist);
-        const PairOverlap po = pair_overlap(d, dist, ri, rj);
-        if (!(po.volume > 0)) continue;
-        if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
-        // grows rarely (kept between steps)
-        if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
-        const std::size_t slot = nl.slot(i, k);
-        s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
-        ForceScratch::PairRecord& ps = arena[used++];
-        ps.i = static_cast<std::int32_t>(i);
-        ps.j = j;
-        ps.ov = po.volume;
-        ps.area = po.area;
-        ps.reff = po.r_eff;
-        ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
-        ps.ttix = po.grad_theta_i.x; ps.ttiy = po.grad_theta_i.y; ps.ttiz = po.grad_theta_i.z;
-        ps.ttjx = po.grad_theta_j.x; ps.ttjy = po.grad_theta_j.y; ps.ttjz = po.grad_theta_j.z;
-        ps.rdi = static_cast<float>(ri.r);
-        ps.rdj = static_cast<float>(rj.r);
-        ps.frx = ps.fry = ps.frz = 0;
-      }
-    }
-    s.arena_used[t] = used;
-#pragma omp barrier
     // Each particle's volume from all of its pairs (both halves of its row), and its row packed
     // to the records it touches, for the gathers of the later passes.
-    for (std::size_t i = i0; i < i1; ++i) {
+    auto gather = [&](std::size_t i) {
       const int cnt = nl.count(i);
       std::uint32_t* rec_of = s.slot_record.data() + nl.slot(i, 0);
       double osum = 0;
@@ -227,8 +185,68 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       s.pair_count[i] = m;
       s.contacts[i] = touching;
       p.vol[i] = p.vol_free[i] - law.overlap_share * osum;
-      if (materials) compression_update(p, i, (*materials)[p.material[i]].eos, s);
+      // (with no change of volume since an update at this energy, the update would give the
+      // same: dU = 0, and the same pressure and stiffness; most of the fabric touches nothing)
+      if (materials && (p.vol[i] != p.vol_prev[i] || !s.eos_current[i]))
+        compression_update(p, i, (*materials)[p.material[i]].eos, s);
+    };
+    // A particle whose pairs all have their lower particle in this share has all its records
+    // once its own row is done: it is gathered right after its block of rows, while the block's
+    // records are in cache. The few whose lowest partner is in an earlier share wait for the
+    // barrier (rows are sorted, so row(i)[0] is the lowest partner).
+    auto ready = [&](std::size_t i) { return nl.count(i) == 0 || static_cast<std::size_t>(nl.row(i)[0]) >= i0; };
+    constexpr std::size_t kBlock = 256;
+#pragma omp barrier
+    for (std::size_t b0 = i0; b0 < i1; b0 += kBlock) {
+      const std::size_t b1 = std::min(i1, b0 + kBlock);
+      for (std::size_t i = b0; i < b1; ++i) {
+        const std::int32_t* row = nl.row(i);
+        const int cnt = nl.count(i);
+        const Quat qi = p.orientation(i);
+        const Vec3 inv_sq_i = inverse_square_axes(s, i);
+        for (int k = nl.first_above(i); k < cnt; ++k) {
+          const std::int32_t j = row[k];
+          const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+          const double dist2 = dot(d, d);
+          const double reach = s.reach[i] + s.reach[j];
+          if (dist2 >= reach * reach || dist2 <= 0) continue;
+          const double dist = std::sqrt(dist2);
+          const Vec3 nrm = d / dist;
+          // The two directional radii first, their gradients only for a pair they make touch.
+          const Quat qj = p.orientation(j);
+          const BodyDirection bi = body_direction(qi, inv_sq_i, nrm);
+          const BodyDirection bj = body_direction(qj, inverse_square_axes(s, j), nrm);
+          if (bi.r + bj.r <= dist) continue;
+          const DirectionalRadius ri = directional_radius(qi, bi, nrm, dist);
+          const DirectionalRadius rj = directional_radius(qj, bj, nrm, dist);
+          const PairOverlap po = pair_overlap(d, dist, ri, rj);
+          if (!(po.volume > 0)) continue;
+          if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
+          // grows rarely (kept between steps)
+          if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
+          const std::size_t slot = nl.slot(i, k);
+          s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
+          ForceScratch::PairRecord& ps = arena[used++];
+          ps.i = static_cast<std::int32_t>(i);
+          ps.j = j;
+          ps.ov = po.volume;
+          ps.area = po.area;
+          ps.reff = po.r_eff;
+          ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
+          ps.ttix = po.grad_theta_i.x; ps.ttiy = po.grad_theta_i.y; ps.ttiz = po.grad_theta_i.z;
+          ps.ttjx = po.grad_theta_j.x; ps.ttjy = po.grad_theta_j.y; ps.ttjz = po.grad_theta_j.z;
+          ps.rdi = static_cast<float>(ri.r);
+          ps.rdj = static_cast<float>(rj.r);
+          ps.frx = ps.fry = ps.frz = 0;
+        }
+      }
+      for (std::size_t i = b0; i < b1; ++i)
+        if (ready(i)) gather(i);
     }
+    s.arena_used[t] = used;
+#pragma omp barrier
+    for (std::size_t i = i0; i < i1; ++i)
+      if (!ready(i)) gather(i);
   }
   if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
 }
@@ -354,11 +372,13 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       double stiff = 0, heat = 0, conducted = 0;
       for (int m = 0; m < s.pair_count[i]; ++m) {
         const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-        const bool lower = rec.i == self;  // i is the record's i
-        const std::int32_t j = lower ? rec.j : rec.i;
-        const double sign = lower ? 1.0 : -1.0;
+        // Which end of the pair i is, as arithmetic rather than a branch: a particle's lower and
+        // upper partners alternate in its row, and the branch mispredicted.
+        const double lower = rec.i == self ? 1.0 : 0.0;  // i is the record's i
+        const std::int32_t j = static_cast<std::int32_t>(std::int64_t{rec.i} + rec.j - self);  // the partner
+        const double sign = 2.0 * lower - 1.0;
         f += Vec3{rec.fx, rec.fy, rec.fz} * sign;
-        t += lower ? Vec3{rec.tix, rec.tiy, rec.tiz} : Vec3{rec.tjx, rec.tjy, rec.tjz};
+        t += Vec3{rec.tix, rec.tiy, rec.tiz} * lower + Vec3{rec.tjx, rec.tjy, rec.tjz} * (1.0 - lower);
         stiff += rec.kc;
         heat += (p.fixed[j] ? 1.0 : 0.5) * rec.heat;
         if (!p.fixed[j]) conducted += sign * rec.conducted;

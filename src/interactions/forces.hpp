@@ -32,6 +32,10 @@ struct ForceScratch {
   std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
+  // 1 where the particle's pressure, internal energy and bulk stiffness are those of its current
+  // volume and energy (compression_update sets it; deposited heat and recompute() clear it): a
+  // particle whose volume has not changed is then left as it is, exactly as its update would.
+  std::vector<std::uint8_t> eos_current;
   // Touching pairs: one record per touching pair, written from the row of its lower particle
   // (i < j in the record) and read by both particles: the pair loops evaluate each pair once, over
   // the records, and each particle gathers its share (the partner's share of a force is exactly

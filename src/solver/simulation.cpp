@@ -281,6 +281,7 @@ void Simulation::deposit_heat(PhaseClock* clock) {
     hv += scratch.heat_viscous[i];
     hf += friction;
     if (q != 0) {
+      scratch.eos_current[i] = 0;  // the pressure follows the energy at the next update
       p.internal_energy[i] += q;
       p.heat[i] += q;
       const Material& m = materials[p.material[i]];
@@ -493,9 +494,13 @@ void Simulation::rebuild_neighbors() {
   if (scratch.slots() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
 }
 
-void Simulation::after_restore() { rebuild_neighbors(); }
+void Simulation::after_restore() {
+  std::fill(scratch.eos_current.begin(), scratch.eos_current.end(), 0);
+  rebuild_neighbors();
+}
 
 void Simulation::recompute() {
+  std::fill(scratch.eos_current.begin(), scratch.eos_current.end(), 0);  // the state may have been changed from outside
   rebuild_neighbors();
   update_angular_velocities(particles, scratch);
   compute_overlaps(particles, neighbors, params.contact, scratch, &materials);
