@@ -3,6 +3,7 @@
 # granular sheet of 164,025 spheres with harmonic bonds, Hooke contact with friction and a rigid
 # projectile, on 2 MPI ranks) on this machine, one after the other, and prints both in ns per
 # particle-step and their ratio. Installs LAMMPS from Debian if it is missing (never run by CI).
+# weft runs under the caller's OpenMP wait policy (bench/scaling.sh says why).
 #   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -25,7 +26,7 @@ line="$(grep 'Loop time of' "$work/lammps.log" | tail -1)"
 lmp_ns="$(echo "$line" | awk '{print $4 * 1e9 / ($9 * $12)}')"
 lmp_atoms="$(echo "$line" | awk '{print $12}')"
 
-weft_json="$(OMP_WAIT_POLICY=passive "$weft" bench --threads "$threads" --steps "$steps" --json)"
+weft_json="$("$weft" bench --threads "$threads" --steps "$steps" --json)"
 weft_ns="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["ns_per_particle_step"])')"
 weft_n="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["particles"])')"
 

@@ -4,7 +4,10 @@
 # Each row is the fastest of REPEAT runs: the 2-core VM's speed varies by 15-30 % from minute to
 # minute, and the minimum is the least disturbed. With WEFT_BASE set to a second binary, both run
 # in turn (base, then weft, REPEAT times) and the table gets a column for each: a comparison of two
-# builds under the same conditions.
+# builds under the same conditions. OpenMP's wait policy is the caller's: on a quiet machine the
+# default (threads spin briefly between parallel regions) saves a thread wake-up of about 20 us per
+# region on this VM; on a loaded one, `OMP_WAIT_POLICY=passive` keeps spinning threads from losing
+# their cores (docs/performance.md).
 #   bash bench/scaling.sh [STEPS=300] [REPEAT=3]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -13,7 +16,7 @@ base="${WEFT_BASE:-}"
 steps="${1:-300}"
 repeat="${2:-3}"
 run() {  # binary layers threads -> "ns wall particles builds bytes"
-  OMP_WAIT_POLICY=passive "$1" bench --threads "$3" --layers "$2" --steps "$steps" --json |
+  "$1" bench --threads "$3" --layers "$2" --steps "$steps" --json |
     python3 -c "import json,sys; d=json.load(sys.stdin); print(d['ns_per_particle_step'], d['wall_seconds'], d['particles'], d['neighbor_list_builds'], round(d['bytes_per_particle']))"
 }
 best() { sort -g | head -1; }
