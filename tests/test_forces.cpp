@@ -239,6 +239,8 @@ void check_neighbor_list(double width, double thickness) {
   BondTable bonds;
   for (int i = 0; i + 1 < n; i += 3) bonds.add(i, i + 1, 0.01, 1e-6, 1, 1);
   bonds.finalize(n);
+  // particles at rest that a force is setting in motion: their skins grow with the acceleration
+  for (int i = 25; i < n - 40; i += 50) p.fz[i] = (10.0 + 40.0 * u(rng)) * p.mass[i];
   std::vector<double> reach(n);
   for (int i = 0; i < n; ++i) reach[i] = std::max({p.ax[i], p.ay[i], p.az[i]});
   NeighborList nl;
@@ -247,7 +249,9 @@ void check_neighbor_list(double width, double thickness) {
   nl.build(p, bonds, reach);
   auto half_skin = [&](int i) {
     const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-    return std::max(0.5 * nl.skin, std::min(speed * nl.horizon, 5.0 * nl.skin));
+    const double accel = std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]) * p.inv_mass[i];
+    const double T = nl.horizon;
+    return std::max(0.5 * nl.skin, std::min(speed * T + 0.5 * accel * T * T, 5.0 * nl.skin));
   };
   auto excluded = [&](int i, int j) {
     return (p.fixed[i] && p.fixed[j]) || (p.body[i] >= 0 && p.body[i] == p.body[j]) || bonds.bonded(i, j);

@@ -4,6 +4,7 @@
 #include "core/units.hpp"
 #include "io/scenario.hpp"
 #include "solver/run.hpp"
+#include "solver/simulation.hpp"
 #include "support/test_patch.hpp"
 
 using namespace weft;
@@ -55,4 +56,33 @@ TEST(Impact, LowSpeedIsStoppedByTheSmallPatch) {
   const auto sum = run_scenario(small_patch(30, 120), quiet());
   EXPECT_EQ(sum["outcome"].get<std::string>(), "stopped");
   EXPECT_EQ(sum["residual_velocity_m_s"].get<double>(), 0.0);
+}
+
+// The compression update is skipped where a particle's volume has not changed since an update at
+// the same energy (ForceScratch::eos_current). The skip must change nothing: a run that forces
+// every update is the same to the bit, through contact, heating and failure.
+TEST(Impact, SkippedCompressionUpdatesChangeNothing) {
+  const Scenario s = small_patch(600, 30);
+  Simulation skipping(s), updating(s);
+  std::size_t skipped = 0;
+  for (int k = 0; k < 400; ++k) {
+    for (std::size_t i = 0; i < skipping.particles.size(); ++i)
+      skipped += skipping.scratch.eos_current[i] && skipping.particles.vol[i] == skipping.particles.vol_prev[i];
+    std::fill(updating.scratch.eos_current.begin(), updating.scratch.eos_current.end(), 0);
+    skipping.step();
+    updating.step();
+  }
+  const auto& a = skipping.particles;
+  const auto& b = updating.particles;
+  double heat = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.internal_energy[i], b.internal_energy[i]) << "particle " << i;
+    ASSERT_EQ(a.pressure[i], b.pressure[i]) << "particle " << i;
+    ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
+    ASSERT_EQ(a.vz[i], b.vz[i]) << "particle " << i;
+    heat += a.heat[i];
+  }
+  EXPECT_GT(skipped, 100 * a.size());  // most of the updates were skipped
+  EXPECT_GT(heat, 0);                  // and heat was deposited, which must undo the skip
+  EXPECT_GT(skipping.scratch.touching_pairs(), 100u);
 }
