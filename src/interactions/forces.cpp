@@ -67,6 +67,41 @@ void update_angular_velocities(const ParticleState& p, ForceScratch& s) {
 namespace {
 // Inverse squared semi-axes (1/a^2, 1/b^2, 1/c^2) of particle i, for its directional radius.
 inline Vec3 inverse_square_axes(const ForceScratch& s, std::size_t i) { return {s.inv_a2[i], s.inv_b2[i], s.inv_c2[i]}; }
+// Where a touching pair's friction acts: the plane of the lens circle, at lev_i from c_i and lev_j
+// from c_j along the unit line of centres n (r_i, r_j the directional radii of the overlap
+// model). Computed from j's row, n flips sign and the levers swap, so the contact point is the same.
+struct ContactPoint {
+  Vec3 n, rci, rcj;  // unit i -> j; levers from c_i and from c_j to the contact point
+  double dist = 0, lev_i = 0, lev_j = 0;
+};
+// From the separation d = c_j - c_i and its length (already at hand in the contact pass).
+inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch::PairRecord& rec) {
+  ContactPoint c;
+  c.dist = dist;
+  c.n = d / c.dist;
+  const double ri = rec.rdi, rj = rec.rdj, d2 = c.dist * c.dist;
+  const double lev_i = (d2 + ri * ri - rj * rj) / (2.0 * c.dist);
+  const double lev_j = (d2 + rj * rj - ri * ri) / (2.0 * c.dist);
+  c.lev_i = lev_i;
+  c.lev_j = lev_j;
+  c.rci = c.n * lev_i;
+  c.rcj = c.n * (-lev_j);
+  return c;
+}
+// The contact point pass 2 stored with the friction force (single precision).
+inline ContactPoint stored_contact_point(const ForceScratch::PairRecord& rec) {
+  ContactPoint c;
+  c.n = Vec3{rec.nx, rec.ny, rec.nz};
+  c.rci = c.n * static_cast<double>(rec.lev_i);
+  c.rcj = c.n * static_cast<double>(-rec.lev_j);
+  return c;
+}
+// Slip of i relative to j at the contact point, for the given velocities (eqs 5.38-5.40 with the
+// rotational velocities at the contact point).
+inline Vec3 contact_slip(const ContactPoint& c, const Vec3& vi, const Vec3& wi, const Vec3& vj, const Vec3& wj) {
+  const Vec3 vrel = (vi + cross(wi, c.rci)) - (vj + cross(wj, c.rcj));
+  return vrel - c.n * dot(vrel, c.n);
+}
 }  // namespace
 
 namespace {
@@ -257,6 +292,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   for_each_pair(s, [&](ForceScratch::PairRecord& ps) {
     const std::int32_t i = ps.i, j = ps.j;
     ps.frx = ps.fry = ps.frz = 0;
+    ps.friction_heat = 0;
     const double peff = w * (p.pressure[i] + p.pressure[j]);
     Vec3 f = Vec3{ps.gx, ps.gy, ps.gz} * peff;
     Vec3 ti = Vec3{ps.ttix, ps.ttiy, ps.ttiz} * (-peff);
@@ -286,7 +322,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
     if (friction_on && A > 0) {
       const double tau0 = 0.5 * (materials[p.material[i]].bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
       const double tau = fr.shear_stress(peff, tau0);
-      const ContactPoint cp = contact_point(d, dist, ps.rdi, ps.rdj);
+      const ContactPoint cp = contact_point(d, dist, ps);
       const Vec3 vt = tau > 0 ? contact_slip(cp, vi, Vec3{s.wx[i], s.wy[i], s.wz[i]}, vj, Vec3{s.wx[j], s.wy[j], s.wz[j]})
                               : Vec3{};
       const double vt_norm = norm(vt);
@@ -307,7 +343,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           f += r.force;
           ti += cross(cp.rci, r.force);
           tj -= cross(cp.rcj, r.force);
-          ps.frx = static_cast<float>(r.force.x);  // for the heat (friction_heat_of)
+          ps.frx = static_cast<float>(r.force.x);  // for the heat (compute_friction_heat)
           ps.fry = static_cast<float>(r.force.y);
           ps.frz = static_cast<float>(r.force.z);
           ps.nx = static_cast<float>(cp.n.x); ps.ny = static_cast<float>(cp.n.y); ps.nz = static_cast<float>(cp.n.z);
@@ -354,6 +390,21 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       s.heat_conduction[i] = conducted;
     }
   }
+}
+
+void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {
+  // Each sliding pair once: its friction force times the slip it works against, the mean over
+  // the coming step (the same from either particle: both flip sign), at the contact point where
+  // pass 2 applied it (the positions have not moved since).
+  for_each_pair(s, [&](ForceScratch::PairRecord& rec) {
+    const Vec3 f{rec.frx, rec.fry, rec.frz};
+    if (f.x == 0 && f.y == 0 && f.z == 0) return;
+    const std::int32_t i = rec.i, j = rec.j;
+    const ContactPoint cp = stored_contact_point(rec);
+    const Vec3 gbar = contact_slip(cp, Vec3{p.vx[i], p.vy[i], p.vz[i]}, Vec3{s.wx[i], s.wy[i], s.wz[i]},
+                                   Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
+    rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
+  });
 }
 
 void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {

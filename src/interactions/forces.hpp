@@ -5,7 +5,6 @@
 #include <vector>
 
 #include "interactions/bond_table.hpp"
-#include "interactions/contact_point.hpp"
 #include "interactions/neighbor_list.hpp"
 #include "materials/failure.hpp"
 #include "materials/friction.hpp"
@@ -59,8 +58,9 @@ struct ForceScratch {
     float kc;                 // contact stiffness (the time step bound)
     float heat;               // viscous heat of the pair this step
     float conducted;          // heat conducted from j to i this step
+    float friction_heat;      // the friction's dissipation this step (compute_friction_heat; 0: none)
     float rdi, rdj;           // directional radii of i and j (they place the contact point)
-    float frx, fry, frz;      // the friction force on i (0: none), for its heat (friction_heat_of)
+    float frx, fry, frz;      // the friction force on i (0: none), for its heat
     float nx, ny, nz;         // with it, where it acts: the unit line of centres i -> j and the
     float lev_i, lev_j;       // levers from c_i and c_j (positions do not change before the heat)
   };
@@ -125,34 +125,25 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
 // Pass 2: contact forces and torques from the pressures, F_i = share (P_i + P_j) dO/dc_j, plus the
 // pairwise viscosity and the contact friction (eqs 5.30-5.42, with its torques r_c x f); adds to
 // p.fx..p.tz and the per-particle stiffness, sets this step's viscous heat and each slot's
-// friction force and contact point (its heat follows in friction_heat_of, once all forces are
-// known).
+// friction force (its heat follows in compute_friction_heat, once all forces are known).
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s);
-// Particle i's share of the heat of this step's friction (eqs 5.43-5.44): each of its sliding
-// pairs' friction force times the pair's slip, at the contact point pass 2 applied it at (the
-// positions have not moved since), half to each particle, all of it to the free one when its
-// partner is fixed (0 for a fixed particle). Runs after the second half kick, so p.v* hold v(n+1)
-// and s.w* the matching angular velocities (Simulation::kick): in velocity Verlet,
-// v(n+3/2) = v(n+1/2) + F(n+1) dt / m exactly, so v(n+1) is the mean velocity of the coming step
-// and this is the work the force does; the ledger then closes. Both particles evaluate the pair
-// in its record's orientation, so their halves are the same number. Called from the loop that
-// deposits the heat (Simulation::deposit_heat), so the pairs need no pass of their own.
-inline double friction_heat_of(const ParticleState& p, const NeighborList& nl, const ForceScratch& s, double dt,
-                               std::size_t i) {
+// The heat of this step's friction (eqs 5.43-5.44): each pair's friction force times the pair's
+// mean slip over the coming step (each particle's share: friction_heat_of). Runs after the second half kick, so p.v* hold v(n+1) and s.w* the matching
+// angular velocities (Simulation::kick): in velocity Verlet, v(n+3/2) = v(n+1/2) + F(n+1) dt / m
+// exactly, so v(n+1) is the mean velocity of the coming step and this is the work the force does.
+// The ledger then closes.
+void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s);
+// Particle i's share of this step's friction heat, after compute_friction_heat: half of each of
+// its pairs', all of it when the partner is fixed (0 for a fixed particle). Gathered where the
+// heat is deposited, in the same loop.
+inline double friction_heat_of(const ParticleState& p, const NeighborList& nl, const ForceScratch& s, std::size_t i) {
   if (p.fixed[i]) return 0.0;
   const std::int32_t self = static_cast<std::int32_t>(i);
   double heat = 0;
   for (int m = 0; m < s.pair_count[i]; ++m) {
     const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-    const Vec3 f{rec.frx, rec.fry, rec.frz};
-    if (f.x == 0 && f.y == 0 && f.z == 0) continue;
-    const std::int32_t a = rec.i, b = rec.j;
-    const ContactPoint cp = contact_point_at(Vec3{rec.nx, rec.ny, rec.nz}, rec.lev_i, rec.lev_j);
-    const Vec3 slip = contact_slip(cp, Vec3{p.vx[a], p.vy[a], p.vz[a]}, Vec3{s.wx[a], s.wy[a], s.wz[a]},
-                                   Vec3{p.vx[b], p.vy[b], p.vz[b]}, Vec3{s.wx[b], s.wy[b], s.wz[b]});
-    const double pair_heat = -dot(f, slip) * dt;
-    heat += (p.fixed[static_cast<std::size_t>(std::int64_t{a} + b - self)] ? 1.0 : 0.5) * pair_heat;  // the partner
+    heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
   }
   return heat;
 }

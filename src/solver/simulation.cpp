@@ -269,10 +269,12 @@ void Simulation::compute_forces(PhaseClock* clock) {
 void Simulation::deposit_heat(PhaseClock* clock) {
   auto& p = particles;
   const std::size_t n = p.size();
+  compute_friction_heat(p, c_.dt, scratch);
+  if (clock) clock->lap(PhaseTimes::friction_heat);
   double hd = 0, hv = 0, hf = 0;
 #pragma omp parallel for schedule(static) reduction(+ : hd, hv, hf)
   for (std::size_t i = 0; i < n; ++i) {
-    const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, c_.dt, i) : 0.0;
+    const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, i) : 0.0;
     const double q = scratch.heat_damage[i] + scratch.heat_viscous[i] + friction +
                      scratch.heat_conduction[i];  // conducted heat moves between particles (eq 4.47)
     hd += scratch.heat_damage[i];

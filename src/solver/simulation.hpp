@@ -54,10 +54,10 @@ struct SimulationCounters {
 // `weft bench` prints. Costs two clock reads per part per step.
 struct PhaseTimes {
   enum Phase { kick_drift_shape, damage, neighbor_check, neighbor_build, overlaps_pressures, bars, contacts,
-               bodies, heat, kick_time_step, count };
+               bodies, friction_heat, heat, kick_time_step, count };
   static constexpr const char* names[count] = {"kick_drift_shape", "damage", "neighbor_check", "neighbor_build",
-                                               "overlaps_pressures", "bars", "contacts", "bodies", "heat",
-                                               "kick_time_step"};
+                                               "overlaps_pressures", "bars", "contacts", "bodies",
+                                               "friction_heat", "heat", "kick_time_step"};
   double seconds[count] = {};
 };
 
