@@ -20,7 +20,7 @@ struct ForceScratch {
   std::vector<double> reach;                          // max semi-axis
   std::vector<double> inertial_mass;                  // own mass, rigid body mass, or 0 (= infinite)
   std::vector<double> damage_increment;               // this step's damage increase per particle
-  std::vector<double> heat_damage, heat_viscous;       // this step's heat per particle (friction's: friction_heat_of)
+  std::vector<double> heat_damage, heat_viscous;      // this step's heat per particle (friction's: friction_heat_of)
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
   // Per bar: force and torque on its first particle (minus on the second), strain and this
   // step's damage heat per end. (Stored energies are computed on demand: bar_energies().)
@@ -129,10 +129,11 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s);
 // The heat of this step's friction (eqs 5.43-5.44): each pair's friction force times the pair's
-// mean slip over the coming step (each particle's share: friction_heat_of). Runs after the second half kick, so p.v* hold v(n+1) and s.w* the matching
-// angular velocities (Simulation::kick): in velocity Verlet, v(n+3/2) = v(n+1/2) + F(n+1) dt / m
-// exactly, so v(n+1) is the mean velocity of the coming step and this is the work the force does.
-// The ledger then closes.
+// mean slip over the coming step, at the contact point pass 2 stored with the force (each
+// particle's share: friction_heat_of). Runs after the second half kick, so p.v* hold v(n+1) and
+// s.w* the matching angular velocities (Simulation::kick): in velocity Verlet,
+// v(n+3/2) = v(n+1/2) + F(n+1) dt / m exactly, so v(n+1) is the mean velocity of the coming step
+// and this is the work the force does. The ledger then closes.
 void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s);
 // Particle i's share of this step's friction heat, after compute_friction_heat: half of each of
 // its pairs', all of it when the partner is fixed (0 for a fixed particle). Gathered where the
