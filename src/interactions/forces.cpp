@@ -72,29 +72,19 @@ inline Vec3 inverse_square_axes(const ForceScratch& s, std::size_t i) { return {
 // model). Computed from j's row, n flips sign and the levers swap, so the contact point is the same.
 struct ContactPoint {
   Vec3 n, rci, rcj;  // unit i -> j; levers from c_i and from c_j to the contact point
-  double dist = 0, lev_i = 0, lev_j = 0;
+  double lev_i = 0, lev_j = 0;  // their lengths along n
 };
+inline ContactPoint contact_point_at(const Vec3& n, double lev_i, double lev_j) {
+  return {n, n * lev_i, n * (-lev_j), lev_i, lev_j};
+}
 // From the separation d = c_j - c_i and its length (already at hand in the contact pass).
 inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch::PairRecord& rec) {
-  ContactPoint c;
-  c.dist = dist;
-  c.n = d / c.dist;
-  const double ri = rec.rdi, rj = rec.rdj, d2 = c.dist * c.dist;
-  const double lev_i = (d2 + ri * ri - rj * rj) / (2.0 * c.dist);
-  const double lev_j = (d2 + rj * rj - ri * ri) / (2.0 * c.dist);
-  c.lev_i = lev_i;
-  c.lev_j = lev_j;
-  c.rci = c.n * lev_i;
-  c.rcj = c.n * (-lev_j);
-  return c;
+  const double ri = rec.rdi, rj = rec.rdj, d2 = dist * dist;
+  return contact_point_at(d / dist, (d2 + ri * ri - rj * rj) / (2.0 * dist), (d2 + rj * rj - ri * ri) / (2.0 * dist));
 }
 // The contact point pass 2 stored with the friction force (single precision).
 inline ContactPoint stored_contact_point(const ForceScratch::PairRecord& rec) {
-  ContactPoint c;
-  c.n = Vec3{rec.nx, rec.ny, rec.nz};
-  c.rci = c.n * static_cast<double>(rec.lev_i);
-  c.rcj = c.n * static_cast<double>(-rec.lev_j);
-  return c;
+  return contact_point_at(Vec3{rec.nx, rec.ny, rec.nz}, rec.lev_i, rec.lev_j);
 }
 // Slip of i relative to j at the contact point, for the given velocities (eqs 5.38-5.40 with the
 // rotational velocities at the contact point).
@@ -372,10 +362,9 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       double stiff = 0, heat = 0, conducted = 0;
       for (int m = 0; m < s.pair_count[i]; ++m) {
         const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-        // Which end of the pair i is, as arithmetic rather than a branch: a particle's lower and
-        // upper partners alternate in its row, and the branch mispredicted.
+        // Which end of the pair i is, as arithmetic rather than a branch (as in partner()).
         const double lower = rec.i == self ? 1.0 : 0.0;  // i is the record's i
-        const std::int32_t j = static_cast<std::int32_t>(std::int64_t{rec.i} + rec.j - self);  // the partner
+        const std::int32_t j = rec.partner(self);
         const double sign = 2.0 * lower - 1.0;
         f += Vec3{rec.fx, rec.fy, rec.fz} * sign;
         t += Vec3{rec.tix, rec.tiy, rec.tiz} * lower + Vec3{rec.tjx, rec.tjy, rec.tjz} * (1.0 - lower);

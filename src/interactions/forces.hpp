@@ -63,6 +63,9 @@ struct ForceScratch {
     float frx, fry, frz;      // the friction force on i (0: none), for its heat
     float nx, ny, nz;         // with it, where it acts: the unit line of centres i -> j and the
     float lev_i, lev_j;       // levers from c_i and c_j (positions do not change before the heat)
+    // The other particle of the pair, seen from self (i or j), by arithmetic, not a branch: a
+    // particle's lower and upper partners alternate in its row, and the branch mispredicted.
+    std::int32_t partner(std::int32_t self) const { return static_cast<std::int32_t>(std::int64_t{i} + j - self); }
   };
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
   static constexpr int kArenaBits = 24;  // record index within its thread's arena
@@ -144,7 +147,7 @@ inline double friction_heat_of(const ParticleState& p, const NeighborList& nl, c
   double heat = 0;
   for (int m = 0; m < s.pair_count[i]; ++m) {
     const ForceScratch::PairRecord& rec = s.pair(nl, i, m);
-    heat += (p.fixed[rec.i == self ? rec.j : rec.i] ? 1.0 : 0.5) * rec.friction_heat;
+    heat += (p.fixed[rec.partner(self)] ? 1.0 : 0.5) * rec.friction_heat;
   }
   return heat;
 }

@@ -77,7 +77,7 @@ MixtureEos::MixtureEos(const std::vector<ConstituentLaw>& parts, const std::vect
       t[0] = th;
       t[1] = th * g;
       t[2] = us;
-      t[3] = (c.a(mu) + c.b(mu) * us) / (r0 * (1.0 + mu) * (1.0 + mu));  // the isentrope equation
+      t[3] = c.pressure(mu, us) / (r0 * (1.0 + mu) * (1.0 + mu));  // the isentrope equation
     };
     const double I0 = c.reference_energy();
     store(k0_, I0);

@@ -61,13 +61,14 @@ struct ConstituentLaw {
 
   double rho0() const { return form == Form::polynomial ? poly.rho0 : mg.rho0; }
   // The constituent's law in its affine form at mu (AffineInEnergy): a(mu), da/dmu, b(mu) = dP/du
-  // and db/dmu.
+  // and db/dmu, from one evaluation of the law.
   AffineInEnergy affine(double mu) const { return form == Form::polynomial ? poly.affine(mu) : mg.affine(mu); }
   double a(double mu) const { return affine(mu).a; }
-  double da(double mu) const { return affine(mu).da; }
   double b(double mu) const { return affine(mu).b; }
-  double db(double mu) const { return affine(mu).db; }
-  double pressure(double mu, double u) const { return a(mu) + b(mu) * u; }
+  double pressure(double mu, double u) const {
+    const AffineInEnergy c = affine(mu);
+    return c.a + c.b * u;
+  }
   // Temperature ratio along the reference isentrope, theta(mu) = T_s(mu) / T_s(0), closed form:
   // Mie-Grueneisen (Gamma rho = Gamma rho0 (1 + mu)): (1 + mu)^Gamma; polynomial, y = 1 + mu:
   // exp((B0 - B1 + B2)(1 - 1/y) + (B1 - 2 B2) ln y + B2 (y - 1)).
@@ -195,8 +196,8 @@ inline double MixtureEos::stiffness(double mu, double u) const {
   split(mu, u, uk, duk);
   double K = 0;
   for (int p = 0; p < n_; ++p) {
-    const ConstituentLaw& c = law_[p];
-    K += phi_[p] * (c.da(mu) + c.db(mu) * uk[p] + c.b(mu) * duk[p]);
+    const AffineInEnergy c = law_[p].affine(mu);
+    K += phi_[p] * (c.da + c.db * uk[p] + c.b * duk[p]);
   }
   return K;
 }
