@@ -13,7 +13,9 @@ struct Vec3 {
   constexpr Vec3 operator-(const Vec3& o) const { return {x - o.x, y - o.y, z - o.z}; }
   constexpr Vec3 operator-() const { return {-x, -y, -z}; }
   constexpr Vec3 operator*(double s) const { return {x * s, y * s, z * s}; }
-  constexpr Vec3 operator/(double s) const { return {x / s, y / s, z / s}; }
+  // One division and three products (x / s rounds each component once; this rounds twice, the
+  // difference is within an ulp, and divisions are the slow part of the pair loops).
+  constexpr Vec3 operator/(double s) const { return *this * (1.0 / s); }
   constexpr Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
   constexpr Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
   constexpr Vec3& operator*=(double s) { x *= s; y *= s; z *= s; return *this; }
@@ -40,7 +42,8 @@ struct Quat {
   constexpr double dot(const Quat& b) const { return w * b.w + x * b.x + y * b.y + z * b.z; }
   Quat normalized() const {
     const double n = std::sqrt(w * w + x * x + y * y + z * z);
-    return {w / n, x / n, y / n, z / n};
+    const double r = 1.0 / n;
+    return {w * r, x * r, y * r, z * r};
   }
   static Quat from_axis_angle(const Vec3& axis, double angle) {
     const double n = norm(axis);

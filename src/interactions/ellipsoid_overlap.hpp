@@ -75,28 +75,34 @@ struct LensOverlap {
   double d_r2 = 0;    // dV/dr2
 };
 
-// Lens volume of two spheres of radii r1, r2 whose centres are dist apart:
+// Lens volume of two spheres of radii r1, r2 whose centres are dist > 0 apart:
 //   V = pi (r1 + r2 - d)^2 (d^2 + 2 d (r1 + r2) - 3 (r1 - r2)^2) / (12 d)
+// Without branches (each case is computed and selected), so a loop over pairs vectorises.
 inline LensOverlap sphere_lens(double dist, double r1, double r2) {
-  LensOverlap o;
   const double R = r1 + r2;
-  if (dist >= R) return o;
   const double delta = r1 - r2;
-  if (dist <= std::abs(delta)) {  // one sphere inside the other: the smaller one's volume
-    const double rs = std::min(r1, r2);
-    o.volume = 4.0 / 3.0 * units::pi * rs * rs * rs;
-    (r1 < r2 ? o.d_r1 : o.d_r2) = 4.0 * units::pi * rs * rs;
-    return o;
-  }
   const double g = R - dist;
   const double p = dist * dist + 2.0 * dist * R - 3.0 * delta * delta;
-  const double c = units::pi / (12.0 * dist);
-  o.volume = c * g * g * p;
+  const double inv_dist = 1.0 / dist;
+  const double c = units::pi / 12.0 * inv_dist;
+  const double gp2 = 2.0 * g * p, g2 = g * g;
+  const double volume = c * g2 * p;
   // d/d(dist): g' = -1, p' = 2 d + 2 R, c' = -c/d
-  o.d_dist = c * (-2.0 * g * p + g * g * (2.0 * dist + 2.0 * R)) - o.volume / dist;
+  const double d_dist = c * (g2 * (2.0 * dist + 2.0 * R) - gp2) - volume * inv_dist;
   // d/dr1: g' = 1, p' = 2 d - 6 delta; d/dr2: g' = 1, p' = 2 d + 6 delta
-  o.d_r1 = c * (2.0 * g * p + g * g * (2.0 * dist - 6.0 * delta));
-  o.d_r2 = c * (2.0 * g * p + g * g * (2.0 * dist + 6.0 * delta));
+  const double d_r1 = c * (gp2 + g2 * (2.0 * dist - 6.0 * delta));
+  const double d_r2 = c * (gp2 + g2 * (2.0 * dist + 6.0 * delta));
+  // One sphere inside the other: the smaller one's volume.
+  const bool inside = dist <= std::abs(delta);
+  const bool first_smaller = r1 < r2;
+  const double rs = first_smaller ? r1 : r2;
+  const double area_s = 4.0 * units::pi * rs * rs;
+  const bool apart = dist >= R;
+  LensOverlap o;
+  o.volume = apart ? 0.0 : (inside ? area_s * rs / 3.0 : volume);
+  o.d_dist = apart || inside ? 0.0 : d_dist;
+  o.d_r1 = apart ? 0.0 : (inside ? (first_smaller ? area_s : 0.0) : d_r1);
+  o.d_r2 = apart ? 0.0 : (inside ? (first_smaller ? 0.0 : area_s) : d_r2);
   return o;
 }
 
@@ -112,12 +118,12 @@ struct PairOverlap {
   Vec3 grad_theta_j;  // dO/dtheta_j
 };
 
+// (Without branches: apart, the lens derivatives are zero and so is everything but n and r_eff.)
 inline PairOverlap pair_overlap(const Vec3& d, double dist, const DirectionalRadius& ri_dir,
                                 const DirectionalRadius& rj_dir) {
   PairOverlap po;
   const LensOverlap lens = sphere_lens(dist, ri_dir.r, rj_dir.r);
   po.volume = lens.volume;
-  if (lens.volume <= 0) return po;
   po.n = d / dist;
   po.area = -lens.d_dist;
   po.r_eff = ri_dir.r * rj_dir.r / (ri_dir.r + rj_dir.r);

@@ -38,6 +38,7 @@ std::size_t ForceScratch::bytes() const {
   for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
+  for (const auto& st : stages) b += st.bytes();
   return b + eos_current.capacity() + (contacts.capacity() + pair_count.capacity()) * sizeof(std::int32_t) +
          (slot_record.capacity() + arena_used.capacity()) * sizeof(std::uint32_t);
 }
@@ -133,19 +134,71 @@ void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& m
   }
 }
 
+namespace {
+// One staged pair: separation, orientations and inverse squared semi-axes in; the overlap and
+// its gradients (pair_overlap) and the two directional radii out.
+#pragma omp declare simd
+inline void overlap_one(double dx, double dy, double dz, double qiw, double qix, double qiy, double qiz, double qjw,
+                        double qjx, double qjy, double qjz, double ia, double ib, double ic, double ja, double jb,
+                        double jc, double& ov, double& area, double& reff, double& gx, double& gy, double& gz,
+                        double& tix, double& tiy, double& tiz, double& tjx, double& tjy, double& tjz, double& rdi,
+                        double& rdj) {
+  const Vec3 d{dx, dy, dz};
+  const double dist = std::sqrt(dot(d, d));
+  const Vec3 nrm = d / dist;
+  const Quat qi{qiw, qix, qiy, qiz}, qj{qjw, qjx, qjy, qjz};
+  const DirectionalRadius ri = directional_radius(qi, Vec3{ia, ib, ic}, nrm, dist);
+  const DirectionalRadius rj = directional_radius(qj, Vec3{ja, jb, jc}, nrm, dist);
+  const PairOverlap po = pair_overlap(d, dist, ri, rj);
+  ov = po.volume; area = po.area; reff = po.r_eff;
+  gx = po.grad_xj.x; gy = po.grad_xj.y; gz = po.grad_xj.z;
+  tix = po.grad_theta_i.x; tiy = po.grad_theta_i.y; tiz = po.grad_theta_i.z;
+  tjx = po.grad_theta_j.x; tjy = po.grad_theta_j.y; tjz = po.grad_theta_j.z;
+  rdi = ri.r; rdj = rj.r;
+}
+// The overlaps of the n staged pairs of one block (compute_overlaps): the same functions as for
+// one pair, over arrays, so the compiler vectorises the loop (every function is inline and
+// without branches). The arrays do not alias.
+void overlap_block(ForceScratch::OverlapStage& st, std::size_t n) {
+  const double* __restrict dx = st.dx.data(); const double* __restrict dy = st.dy.data();
+  const double* __restrict dz = st.dz.data();
+  const double* __restrict qiw = st.qiw.data(); const double* __restrict qix = st.qix.data();
+  const double* __restrict qiy = st.qiy.data(); const double* __restrict qiz = st.qiz.data();
+  const double* __restrict qjw = st.qjw.data(); const double* __restrict qjx = st.qjx.data();
+  const double* __restrict qjy = st.qjy.data(); const double* __restrict qjz = st.qjz.data();
+  const double* __restrict ia = st.ia.data(); const double* __restrict ib = st.ib.data();
+  const double* __restrict ic = st.ic.data(); const double* __restrict ja = st.ja.data();
+  const double* __restrict jb = st.jb.data(); const double* __restrict jc = st.jc.data();
+  double* __restrict ov = st.ov.data(); double* __restrict area = st.area.data(); double* __restrict reff = st.reff.data();
+  double* __restrict gx = st.gx.data(); double* __restrict gy = st.gy.data(); double* __restrict gz = st.gz.data();
+  double* __restrict tix = st.tix.data(); double* __restrict tiy = st.tiy.data(); double* __restrict tiz = st.tiz.data();
+  double* __restrict tjx = st.tjx.data(); double* __restrict tjy = st.tjy.data(); double* __restrict tjz = st.tjz.data();
+  double* __restrict rdi = st.rdi.data(); double* __restrict rdj = st.rdj.data();
+#pragma omp simd simdlen(8)
+  for (std::size_t c = 0; c < n; ++c)
+    overlap_one(dx[c], dy[c], dz[c], qiw[c], qix[c], qiy[c], qiz[c], qjw[c], qjx[c], qjy[c], qjz[c], ia[c], ib[c], ic[c],
+                ja[c], jb[c], jc[c], ov[c], area[c], reff[c], gx[c], gy[c], gz[c], tix[c], tiy[c], tiz[c], tjx[c], tjy[c],
+                tjz[c], rdi[c], rdj[c]);
+}
+}  // namespace
+
 void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
                       const std::vector<Material>* materials) {
   if (nl.rows() != p.size()) throw std::logic_error("contact pass: the neighbour list is not built for these particles");
   const int nthreads = omp_get_max_threads();
   if (static_cast<int>(s.arenas.size()) < nthreads) s.arenas.resize(nthreads);
+  if (static_cast<int>(s.stages.size()) < nthreads) s.stages.resize(nthreads);
   if (nthreads > (1 << (32 - ForceScratch::kArenaBits)) - 1)
     throw std::runtime_error("contact records: more threads than the record index can name");
   s.arena_used.assign(s.arenas.size(), 0);  // (no allocation once sized)
+  // The gather reads a record for every slot, a real one or this empty one (no branch).
+  static const ForceScratch::PairRecord no_pair{};
   bool full = false;
 #pragma omp parallel reduction(|| : full)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
+    ForceScratch::OverlapStage& st = s.stages[t];
     std::uint32_t used = 0;
     const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
     // Each pair once, from its lower particle's row; both of its slots name the record. Each
@@ -166,11 +219,12 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       std::int32_t touching = 0, m = 0;
       for (int k = 0; k < cnt; ++k) {
         const std::uint32_t r = rec_of[k];
-        if (r == ForceScratch::kNoRecord) continue;
-        const ForceScratch::PairRecord& rec = s.ref(r);
+        const bool listed = r != ForceScratch::kNoRecord;
+        const ForceScratch::PairRecord& rec = listed ? s.ref(r) : no_pair;
         touching += rec.area > 0 ? 1 : 0;
         osum += rec.ov;
-        rec_of[m++] = r;
+        rec_of[m] = r;
+        m += listed ? 1 : 0;
       }
       s.pair_count[i] = m;
       s.contacts[i] = touching;
@@ -186,49 +240,65 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     // barrier (rows are sorted, so row(i)[0] is the lowest partner).
     auto ready = [&](std::size_t i) { return nl.count(i) == 0 || static_cast<std::size_t>(nl.row(i)[0]) >= i0; };
     constexpr std::size_t kBlock = 256;
+    constexpr std::size_t kOverlapLanes = 8;
+    const std::int32_t* up_i = nl.upper_i();
+    const std::int32_t* up_j = nl.upper_j();
+    const std::uint32_t* up_slot = nl.upper_slot();
 #pragma omp barrier
     for (std::size_t b0 = i0; b0 < i1; b0 += kBlock) {
       const std::size_t b1 = std::min(i1, b0 + kBlock);
-      for (std::size_t i = b0; i < b1; ++i) {
-        const std::int32_t* row = nl.row(i);
-        const int cnt = nl.count(i);
-        const Quat qi = p.orientation(i);
-        const Vec3 inv_sq_i = inverse_square_axes(s, i);
-        for (int k = nl.first_above(i); k < cnt; ++k) {
-          const std::int32_t j = row[k];
-          const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-          const double dist2 = dot(d, d);
-          const double reach = s.reach[i] + s.reach[j];
-          if (dist2 >= reach * reach || dist2 <= 0) continue;
-          const double dist = std::sqrt(dist2);
-          const Vec3 nrm = d / dist;
-          // The two directional radii first, their gradients only for a pair they make touch.
-          const Quat qj = p.orientation(j);
-          const BodyDirection bi = body_direction(qi, inv_sq_i, nrm);
-          const BodyDirection bj = body_direction(qj, inverse_square_axes(s, j), nrm);
-          if (bi.r + bj.r <= dist) continue;
-          const DirectionalRadius ri = directional_radius(qi, bi, nrm, dist);
-          const DirectionalRadius rj = directional_radius(qj, bj, nrm, dist);
-          const PairOverlap po = pair_overlap(d, dist, ri, rj);
-          if (!(po.volume > 0)) continue;
-          if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
-          // grows rarely (kept between steps)
-          if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
-          const std::size_t slot = nl.slot(i, k);
-          s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
-          ForceScratch::PairRecord& ps = arena[used++];
-          ps.i = static_cast<std::int32_t>(i);
-          ps.j = j;
-          ps.ov = po.volume;
-          ps.area = po.area;
-          ps.reff = po.r_eff;
-          ps.gx = po.grad_xj.x; ps.gy = po.grad_xj.y; ps.gz = po.grad_xj.z;
-          ps.ttix = po.grad_theta_i.x; ps.ttiy = po.grad_theta_i.y; ps.ttiz = po.grad_theta_i.z;
-          ps.ttjx = po.grad_theta_j.x; ps.ttjy = po.grad_theta_j.y; ps.ttjz = po.grad_theta_j.z;
-          ps.rdi = static_cast<float>(ri.r);
-          ps.rdj = static_cast<float>(rj.r);
-          ps.frx = ps.fry = ps.frz = 0;
-        }
+      const std::size_t u0 = nl.upper_begin(b0), u1 = nl.upper_begin(b1);
+      if (st.size() < u1 - u0 + kOverlapLanes) st.resize(u1 - u0 + (u1 - u0) / 2 + 256);
+      // 1. The block's pairs within reach (the sum of the two largest semi-axes), without a
+      //    branch: each is written, and counted only if it passes.
+      std::uint32_t* cand = st.pair.data();
+      std::size_t nc = 0;
+      for (std::size_t u = u0; u < u1; ++u) {
+        const std::int32_t i = up_i[u], j = up_j[u];
+        const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+        const double dist2 = dx * dx + dy * dy + dz * dz;
+        const double reach = s.reach[i] + s.reach[j];
+        cand[nc] = static_cast<std::uint32_t>(u);
+        nc += (dist2 < reach * reach) & (dist2 > 0) ? 1 : 0;
+      }
+      // 2. Their inputs, staged.
+      for (std::size_t c = 0; c < nc; ++c) {
+        const std::int32_t i = up_i[cand[c]], j = up_j[cand[c]];
+        st.dx[c] = p.x[j] - p.x[i]; st.dy[c] = p.y[j] - p.y[i]; st.dz[c] = p.z[j] - p.z[i];
+        st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
+        st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
+        st.ia[c] = s.inv_a2[i]; st.ib[c] = s.inv_b2[i]; st.ic[c] = s.inv_c2[i];
+        st.ja[c] = s.inv_a2[j]; st.jb[c] = s.inv_b2[j]; st.jc[c] = s.inv_c2[j];
+      }
+      // 3. Their overlaps, one vectorised loop: the directional radii along the line of centres,
+      //    their gradients, the lens and its gradients (ellipsoid_overlap.hpp). Padded to whole
+      //    vectors with copies of the first pair, so every pair takes the vector path: a pair's
+      //    rounding must not depend on where it falls in the block (a resumed run, whose list
+      //    holds other non-touching pairs, would round differently).
+      const std::size_t padded = (nc + kOverlapLanes - 1) / kOverlapLanes * kOverlapLanes;
+      for (std::size_t c = nc; c < padded; ++c) st.copy(0, c);
+      overlap_block(st, padded);
+      // 4. A record for each pair that overlaps, named in both of its slots.
+      for (std::size_t c = 0; c < nc; ++c) {
+        if (!(st.ov[c] > 0)) continue;
+        if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
+        // grows rarely (kept between steps)
+        if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
+        const std::uint32_t u = cand[c];
+        const std::size_t slot = up_slot[u];
+        s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
+        ForceScratch::PairRecord& ps = arena[used++];
+        ps.i = up_i[u];
+        ps.j = up_j[u];
+        ps.ov = st.ov[c];
+        ps.area = st.area[c];
+        ps.reff = st.reff[c];
+        ps.gx = st.gx[c]; ps.gy = st.gy[c]; ps.gz = st.gz[c];
+        ps.ttix = st.tix[c]; ps.ttiy = st.tiy[c]; ps.ttiz = st.tiz[c];
+        ps.ttjx = st.tjx[c]; ps.ttjy = st.tjy[c]; ps.ttjz = st.tjz[c];
+        ps.rdi = static_cast<float>(st.rdi[c]);
+        ps.rdj = static_cast<float>(st.rdj[c]);
+        ps.frx = ps.fry = ps.frz = 0;
       }
       for (std::size_t i = b0; i < b1; ++i)
         if (ready(i)) gather(i);

@@ -85,6 +85,33 @@ struct ForceScratch {
     for (const std::uint32_t u : arena_used) t += u;
     return t;
   }
+  // Per thread: pass 1's candidate pairs of one block of rows (those within reach), staged as
+  // arrays of their inputs and outputs, so their overlaps are one loop that vectorises (the
+  // directional radii, the lens and the gradients, for 8 pairs at once with AVX-512).
+  struct OverlapStage {
+    std::vector<std::uint32_t> pair;  // the upper pair (NeighborList::upper_i etc.)
+    // inputs: d = c_j - c_i, both orientations, both particles' 1/a^2, 1/b^2, 1/c^2
+    std::vector<double> dx, dy, dz, qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, ia, ib, ic, ja, jb, jc;
+    // outputs: PairOverlap's volume, area, r_eff and gradients, and the two directional radii
+    std::vector<double> ov, area, reff, gx, gy, gz, tix, tiy, tiz, tjx, tjy, tjz, rdi, rdj;
+    template <class F>
+    void for_each_array(F&& f) {
+      for (auto* v : {&dx, &dy, &dz, &qiw, &qix, &qiy, &qiz, &qjw, &qjx, &qjy, &qjz, &ia, &ib, &ic, &ja, &jb, &jc, &ov,
+                      &area, &reff, &gx, &gy, &gz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &rdi, &rdj})
+        f(*v);
+    }
+    void copy(std::size_t from, std::size_t to) {
+      pair[to] = pair[from];
+      for_each_array([&](std::vector<double>& v) { v[to] = v[from]; });
+    }
+    std::size_t size() const { return pair.size(); }
+    void resize(std::size_t n) {  // (grows rarely: kept between steps)
+      pair.resize(n);
+      for_each_array([&](std::vector<double>& v) { v.resize(n); });
+    }
+    std::size_t bytes() const { return pair.capacity() * (sizeof(std::uint32_t) + 31 * sizeof(double)); }
+  };
+  std::vector<OverlapStage> stages;
   void resize_particles(std::size_t n);
   std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);

@@ -55,8 +55,8 @@ std::size_t NeighborList::pairs() const {
 
 std::size_t NeighborList::bytes() const {
   return (list_.capacity() + mirror_.capacity() + above_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
-          fill_.capacity()) * sizeof(std::int32_t) +
-         offset_.capacity() * sizeof(std::int64_t) +
+          fill_.capacity() + upper_i_.capacity() + upper_j_.capacity() + upper_slot_.capacity()) * sizeof(std::int32_t) +
+         (offset_.capacity() + upper_offset_.capacity()) * sizeof(std::int64_t) +
          (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + thread_rows_bytes();
 }
 
@@ -257,6 +257,26 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t* r = row(i);
     above_[i] = static_cast<std::int32_t>(std::upper_bound(r, r + count(i), static_cast<std::int32_t>(i)) - r);
+  }
+  // The upper pairs as one flat list (kept between builds: no allocation once grown).
+  upper_offset_.resize(n + 1);
+  upper_offset_[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) upper_offset_[i + 1] = upper_offset_[i] + static_cast<std::size_t>(count(i) - above_[i]);
+  const std::size_t nup = upper_offset_[n];
+  for (auto* v : {&upper_i_, &upper_j_}) {
+    if (v->capacity() < nup) v->reserve(nup + nup / 2 + 1024);
+    v->resize(nup);
+  }
+  if (upper_slot_.capacity() < nup) upper_slot_.reserve(nup + nup / 2 + 1024);
+  upper_slot_.resize(nup);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t u = upper_offset_[i];
+    for (std::int32_t k = above_[i]; k < count(i); ++k, ++u) {
+      upper_i_[u] = static_cast<std::int32_t>(i);
+      upper_j_[u] = row(i)[k];
+      upper_slot_[u] = static_cast<std::uint32_t>(slot(i, k));
+    }
   }
   // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Each slot
   // is written once, by the lower particle of its pair.

@@ -43,6 +43,15 @@ class NeighborList {
   // Rows are sorted, so the partners above i are the row's tail from here: the pairs whose lower
   // particle is i, which the pair loops evaluate once for both particles.
   std::int32_t first_above(std::size_t i) const { return above_[i]; }
+  // The same pairs, each once, as one flat list in row order: upper pair u joins upper_i(u) and
+  // upper_j(u) > upper_i(u), and sits at upper_slot(u) of the lower particle's row. Rows i0..i1
+  // own pairs upper_begin(i0) .. upper_begin(i1), so a pair loop over a block of rows needs no
+  // loop per row (whose short, varying trip counts mispredict).
+  std::size_t upper_begin(std::size_t i) const { return upper_offset_[i]; }
+  std::size_t upper_pairs() const { return upper_i_.size(); }
+  const std::int32_t* upper_i() const { return upper_i_.data(); }
+  const std::int32_t* upper_j() const { return upper_j_.data(); }
+  const std::uint32_t* upper_slot() const { return upper_slot_.data(); }
   // Thread t's share [first, last) of the particles for the contact passes: contiguous ranges, so
   // each thread streams through its part of every array, split where the listed entries (plus a
   // fixed cost per particle) balance. The pairs crowd where the projectile is, so equal particle
@@ -60,6 +69,9 @@ class NeighborList {
   std::vector<std::int32_t> list_;
   std::vector<std::uint32_t> mirror_;  // per slot: the same pair's slot in the partner's row
   std::vector<std::int32_t> above_;    // per row: where the partners above the row's particle start
+  std::vector<std::size_t> upper_offset_;  // per row: its first upper pair (n + 1 entries)
+  std::vector<std::int32_t> upper_i_, upper_j_;
+  std::vector<std::uint32_t> upper_slot_;
   static constexpr std::int64_t kParticleCost = 4;  // a particle's own work, in listed entries
   std::size_t split(int t, int nt) const;  // the first particle of thread t's share
   // Positions at the last build and each particle's h_i, in single precision: the rebuild test
