@@ -8,8 +8,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
-# sqrt without errno: lets the compiler keep it inline and vectorise the particle loops
-add_compile_options(-fno-math-errno)
+# sqrt without errno: lets the compiler keep it inline and vectorise the particle loops.
+# No floating-point traps (weft never enables them; instability is caught by its own checks):
+# lets the compiler evaluate both sides of a select, so the pair loops with their cases (a
+# closing pair, a sliding one) vectorise. Neither flag changes a value.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 # On by default: weft is built from source on the machine that runs it, and the wide vectors and
 # FMA of -march=native make the step 15-25 % cheaper (docs/performance.md). Results then differ
 # from a portable build at the rounding level; turn it off for a binary to copy elsewhere.

@@ -23,7 +23,7 @@ template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.inv_a2, &s.inv_b2, &s.inv_c2, &s.reach, &s.inertial_mass,
                     &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_conduction,
-                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k};
+                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k, &s.inv_inertial_mass};
 }
 }  // namespace
 
@@ -39,6 +39,7 @@ std::size_t ForceScratch::bytes() const {
   for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
   for (const auto& st : stages) b += st.bytes();
+  for (const auto& st : contact_stages) b += st.bytes();
   return b + eos_current.capacity() + (contacts.capacity() + pair_count.capacity()) * sizeof(std::int32_t) +
          (slot_record.capacity() + arena_used.capacity()) * sizeof(std::uint32_t);
 }
@@ -78,20 +79,19 @@ struct ContactPoint {
 inline ContactPoint contact_point_at(const Vec3& n, double lev_i, double lev_j) {
   return {n, n * lev_i, n * (-lev_j), lev_i, lev_j};
 }
-// From the separation d = c_j - c_i and its length (already at hand in the contact pass).
-inline ContactPoint contact_point(const Vec3& d, double dist, const ForceScratch::PairRecord& rec) {
-  const double ri = rec.rdi, rj = rec.rdj, d2 = dist * dist;
-  return contact_point_at(d / dist, (d2 + ri * ri - rj * rj) / (2.0 * dist), (d2 + rj * rj - ri * ri) / (2.0 * dist));
-}
 // The contact point pass 2 stored with the friction force (single precision).
 inline ContactPoint stored_contact_point(const ForceScratch::PairRecord& rec) {
   return contact_point_at(Vec3{rec.nx, rec.ny, rec.nz}, rec.lev_i, rec.lev_j);
 }
 // Slip of i relative to j at the contact point, for the given velocities (eqs 5.38-5.40 with the
 // rotational velocities at the contact point).
+inline Vec3 contact_slip(const Vec3& n, const Vec3& rci, const Vec3& rcj, const Vec3& vi, const Vec3& wi, const Vec3& vj,
+                         const Vec3& wj) {
+  const Vec3 vrel = (vi + cross(wi, rci)) - (vj + cross(wj, rcj));
+  return vrel - n * dot(vrel, n);
+}
 inline Vec3 contact_slip(const ContactPoint& c, const Vec3& vi, const Vec3& wi, const Vec3& vj, const Vec3& wj) {
-  const Vec3 vrel = (vi + cross(wi, c.rci)) - (vj + cross(wj, c.rcj));
-  return vrel - c.n * dot(vrel, c.n);
+  return contact_slip(c.n, c.rci, c.rcj, vi, wi, vj, wj);
 }
 }  // namespace
 
@@ -331,94 +331,255 @@ inline void for_each_pair(ForceScratch& s, Body&& body) {
 }
 }  // namespace
 
+namespace {
+// Everything one contact pair does this step (pass 2), for the staged pairs of a block: the
+// pressure force and torques, the pairwise viscosity, conduction and the contact friction
+// (eqs 5.30-5.42). Inline functions without branches (each case is computed and selected), over
+// arrays, so the loop vectorises; a lane that does not slide computes NaNs that are never chosen.
+struct ContactLaws {
+  double w, damping_ratio, conductivity, dt;
+  double friction_on;  // 1 or 0 (a number: a select on a condition shared by all lanes does not vectorise)
+  ContactFriction friction;
+};
+// (always inlined: the simd loop then vectorises its body; a call would need a simd clone)
+template <bool kMinimumStick>
+[[gnu::always_inline]] inline void contact_one(const ContactLaws L, double gx, double gy, double gz, double tix,
+    double tiy, double tiz, double tjx, double tjy, double tjz, double area, double reff, double rdi, double rdj,
+    double peff, double bulk, double dx, double dy, double dz, double vix, double viy, double viz, double vjx,
+    double vjy, double vjz, double wix, double wiy, double wiz, double wjx, double wjy, double wjz, double qiw,
+    double qix, double qiy, double qiz, double qjw, double qjx, double qjy, double qjz, double imi, double imj,
+    double iix, double iiy, double iiz, double ijx, double ijy, double ijz, double tau0, double busy, double mmin,
+    double dT, double& o_fx, double& o_fy, double& o_fz, double& o_oix, double& o_oiy, double& o_oiz, double& o_ojx,
+    double& o_ojy, double& o_ojz, double& o_kc, double& o_heat, double& o_conducted, double& o_frx, double& o_fry,
+    double& o_frz, double& o_nx, double& o_ny, double& o_nz, double& o_lev_i, double& o_lev_j) {
+  Vec3 f = Vec3{gx, gy, gz} * peff;
+  Vec3 ti = Vec3{tix, tiy, tiz} * (-peff);
+  Vec3 tj = Vec3{tjx, tjy, tjz} * (-peff);
+  // Contact stiffness dF/d(dist): the pressure rise of both particles on the contact area, plus
+  // the growth of the contact area under the current pressure.
+  const double A = area;
+  const double kc = bulk * A * A + peff * 2.0 * units::pi * reff;
+  const Vec3 d{dx, dy, dz};
+  const double dist = std::sqrt(dot(d, d));
+  const double inv_dist = 1.0 / dist;
+  const Vec3 nrm = d * inv_dist;
+  const Vec3 vi{vix, viy, viz}, vj{vjx, vjy, vjz};
+  // Pairwise artificial viscosity in compression: c = 2 zeta sqrt(k m_red), only while the pair
+  // closes; its work becomes heat shared by the pair. (m_red: the effective stick mass.)
+  const double vn = dot(vj - vi, nrm);
+  // (every value is computed and then selected: a select of two computed values vectorises, an
+  // operation inside a condition does not)
+  const double msum = imi + imj, inv_msum = 1.0 / msum;
+  const double mred = msum > 0 ? inv_msum : 0.0;
+  const double cvisc = 2.0 * L.damping_ratio * std::sqrt(kc * mred);
+  const bool closing = vn < 0;  // (with no viscosity cvisc is 0)
+  const double fvisc = cvisc * vn, hvisc = fvisc * vn * L.dt;
+  f += nrm * (closing ? fvisc : 0.0);
+  o_heat = closing ? hvisc : 0.0;
+  o_conducted = L.conductivity * A * inv_dist * dT * L.dt;
+  // Contact friction (eqs 5.30-5.42) on i; minus it on j, at the contact point in the plane of
+  // the lens circle (contact_point).
+  const double tau_pair = L.friction.shear_stress(peff, tau0);
+  const double tau = tau_pair * L.friction_on;
+  const double ri = rdi, rj = rdj, d2 = dist * dist;
+  // (the contact point as in contact_point_at, kept in scalars: a struct copy does not vectorise)
+  const double lev_i = (d2 + ri * ri - rj * rj) * (0.5 * inv_dist), lev_j = (d2 + rj * rj - ri * ri) * (0.5 * inv_dist);
+  const Vec3 rci = nrm * lev_i, rcj = nrm * (-lev_j);
+  const Vec3 wi{wix, wiy, wiz}, wj{wjx, wjy, wjz};
+  const Vec3 vt = contact_slip(nrm, rci, rcj, vi, wi, vj, wj);
+  const double vt_norm = norm(vt);
+  // The pair's compliance K: the change of the contact-point slip per unit tangential impulse
+  // along it, from the translation and rotation of both particles (1 / K is the pair's
+  // effective mass for sliding); rot: (r x t) . I_world^-1 (r x t) from each orientation.
+  const Vec3 t_dir = vt * (1.0 / vt_norm);
+  const Vec3 bi = rotate(Quat{qiw, qix, qiy, qiz}.conj(), cross(rci, t_dir));
+  const Vec3 bj = rotate(Quat{qjw, qjx, qjy, qjz}.conj(), cross(rcj, t_dir));
+  const double K = (imi + imj) + (iix * bi.x * bi.x + iiy * bi.y * bi.y + iiz * bi.z * bi.z) +
+                   (ijx * bj.x * bj.x + ijy * bj.y * bj.y + ijz * bj.z * bj.z);
+  // (the effective rule's stick mass is shared by the busier particle's contacts, so their
+  // stick impulses cannot overshoot)
+  const double m_shared = 1.0 / (K * busy);
+  double m_stick = m_shared;
+  if constexpr (kMinimumStick) m_stick = mmin;
+  const FrictionResult r = ContactFriction::force(tau, A, vt, m_stick, L.dt);
+  const bool slides = r.power > 0;
+  const Vec3 fr{slides ? r.force.x : 0.0, slides ? r.force.y : 0.0, slides ? r.force.z : 0.0};
+  f += fr;
+  ti += cross(rci, fr);
+  tj -= cross(rcj, fr);
+  o_fx = f.x; o_fy = f.y; o_fz = f.z;
+  o_oix = ti.x; o_oiy = ti.y; o_oiz = ti.z;
+  o_ojx = tj.x; o_ojy = tj.y; o_ojz = tj.z;
+  o_kc = kc;
+  o_frx = fr.x; o_fry = fr.y; o_frz = fr.z;
+  o_nx = nrm.x; o_ny = nrm.y; o_nz = nrm.z;
+  o_lev_i = lev_i; o_lev_j = lev_j;
+}
+template <bool kMinimumStick>
+void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std::size_t n) {
+  const ContactLaws L = laws;  // (a local copy: loads through the reference do not vectorise)
+  const double* __restrict a_gx = st.gx.data();
+  const double* __restrict a_gy = st.gy.data();
+  const double* __restrict a_gz = st.gz.data();
+  const double* __restrict a_tix = st.tix.data();
+  const double* __restrict a_tiy = st.tiy.data();
+  const double* __restrict a_tiz = st.tiz.data();
+  const double* __restrict a_tjx = st.tjx.data();
+  const double* __restrict a_tjy = st.tjy.data();
+  const double* __restrict a_tjz = st.tjz.data();
+  const double* __restrict a_area = st.area.data();
+  const double* __restrict a_reff = st.reff.data();
+  const double* __restrict a_rdi = st.rdi.data();
+  const double* __restrict a_rdj = st.rdj.data();
+  const double* __restrict a_peff = st.peff.data();
+  const double* __restrict a_bulk = st.bulk.data();
+  const double* __restrict a_dx = st.dx.data();
+  const double* __restrict a_dy = st.dy.data();
+  const double* __restrict a_dz = st.dz.data();
+  const double* __restrict a_vix = st.vix.data();
+  const double* __restrict a_viy = st.viy.data();
+  const double* __restrict a_viz = st.viz.data();
+  const double* __restrict a_vjx = st.vjx.data();
+  const double* __restrict a_vjy = st.vjy.data();
+  const double* __restrict a_vjz = st.vjz.data();
+  const double* __restrict a_wix = st.wix.data();
+  const double* __restrict a_wiy = st.wiy.data();
+  const double* __restrict a_wiz = st.wiz.data();
+  const double* __restrict a_wjx = st.wjx.data();
+  const double* __restrict a_wjy = st.wjy.data();
+  const double* __restrict a_wjz = st.wjz.data();
+  const double* __restrict a_qiw = st.qiw.data();
+  const double* __restrict a_qix = st.qix.data();
+  const double* __restrict a_qiy = st.qiy.data();
+  const double* __restrict a_qiz = st.qiz.data();
+  const double* __restrict a_qjw = st.qjw.data();
+  const double* __restrict a_qjx = st.qjx.data();
+  const double* __restrict a_qjy = st.qjy.data();
+  const double* __restrict a_qjz = st.qjz.data();
+  const double* __restrict a_imi = st.imi.data();
+  const double* __restrict a_imj = st.imj.data();
+  const double* __restrict a_iix = st.iix.data();
+  const double* __restrict a_iiy = st.iiy.data();
+  const double* __restrict a_iiz = st.iiz.data();
+  const double* __restrict a_ijx = st.ijx.data();
+  const double* __restrict a_ijy = st.ijy.data();
+  const double* __restrict a_ijz = st.ijz.data();
+  const double* __restrict a_tau0 = st.tau0.data();
+  const double* __restrict a_busy = st.busy.data();
+  const double* __restrict a_mmin = st.mmin.data();
+  const double* __restrict a_dT = st.dT.data();
+  double* __restrict b_fx = st.fx.data();
+  double* __restrict b_fy = st.fy.data();
+  double* __restrict b_fz = st.fz.data();
+  double* __restrict b_oix = st.oix.data();
+  double* __restrict b_oiy = st.oiy.data();
+  double* __restrict b_oiz = st.oiz.data();
+  double* __restrict b_ojx = st.ojx.data();
+  double* __restrict b_ojy = st.ojy.data();
+  double* __restrict b_ojz = st.ojz.data();
+  double* __restrict b_kc = st.kc.data();
+  double* __restrict b_heat = st.heat.data();
+  double* __restrict b_conducted = st.conducted.data();
+  double* __restrict b_frx = st.frx.data();
+  double* __restrict b_fry = st.fry.data();
+  double* __restrict b_frz = st.frz.data();
+  double* __restrict b_nx = st.nx.data();
+  double* __restrict b_ny = st.ny.data();
+  double* __restrict b_nz = st.nz.data();
+  double* __restrict b_lev_i = st.lev_i.data();
+  double* __restrict b_lev_j = st.lev_j.data();
+#pragma omp simd simdlen(8)
+  for (std::size_t c = 0; c < n; ++c)
+    contact_one<kMinimumStick>(L, a_gx[c], a_gy[c], a_gz[c], a_tix[c], a_tiy[c], a_tiz[c], a_tjx[c], a_tjy[c],
+        a_tjz[c], a_area[c], a_reff[c], a_rdi[c], a_rdj[c], a_peff[c], a_bulk[c], a_dx[c], a_dy[c], a_dz[c], a_vix[c],
+        a_viy[c], a_viz[c], a_vjx[c], a_vjy[c], a_vjz[c], a_wix[c], a_wiy[c], a_wiz[c], a_wjx[c], a_wjy[c], a_wjz[c],
+        a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c], a_imi[c], a_imj[c], a_iix[c],
+        a_iiy[c], a_iiz[c], a_ijx[c], a_ijy[c], a_ijz[c], a_tau0[c], a_busy[c], a_mmin[c], a_dT[c], b_fx[c], b_fy[c],
+        b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c], b_conducted[c],
+        b_frx[c], b_fry[c], b_frz[c], b_nx[c], b_ny[c], b_nz[c], b_lev_i[c], b_lev_j[c]);
+}
+}  // namespace
+
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s) {
   const double w = law.overlap_share;
   // (s.eos_stiffness, each particle's bulk stiffness, comes from compute_overlaps.)
-  const ContactFriction& fr = law.friction;
   bool any_yield = false;
   for (const Material& m : materials) any_yield = any_yield || m.bingham_yield_stress > 0;
-  const bool friction_on = dt > 0 && (fr.coulomb_coefficient > 0 || any_yield);
-  // Rotational compliance of particle k at lever r for a unit tangential impulse along t:
-  // (r x t) . I_world^-1 (r x t) = sum_m (R^T (r x t))_m^2 / I_m, from k's orientation (0 for
-  // fixed particles and rigid-body particles).
-  auto rot_compliance = [&](std::size_t k, const Vec3& r, const Vec3& t_dir) {
-    if (s.inv_rot[k] == 0) return 0.0;
-    const Vec3 b = rotate(p.orientation(k).conj(), cross(r, t_dir));
-    return p.inv_ix[k] * b.x * b.x + p.inv_iy[k] * b.y * b.y + p.inv_iz[k] * b.z * b.z;
-  };
-  auto inverse_mass = [&](std::size_t k) { return s.inertial_mass[k] > 0 ? 1.0 / s.inertial_mass[k] : 0.0; };
-  // Each pair once: its force on i (minus it on j), the torques on both, its stiffness and heats.
-  for_each_pair(s, [&](ForceScratch::PairRecord& ps) {
-    const std::int32_t i = ps.i, j = ps.j;
-    ps.frx = ps.fry = ps.frz = 0;
-    ps.friction_heat = 0;
-    const double peff = w * (p.pressure[i] + p.pressure[j]);
-    Vec3 f = Vec3{ps.gx, ps.gy, ps.gz} * peff;
-    Vec3 ti = Vec3{ps.ttix, ps.ttiy, ps.ttiz} * (-peff);
-    Vec3 tj = Vec3{ps.ttjx, ps.ttjy, ps.ttjz} * (-peff);
-    // Contact stiffness dF/d(dist): the pressure rise of both particles on the contact area,
-    // plus the growth of the contact area under the current pressure.
-    const double A = ps.area;
-    const double kc = w * w * (s.eos_stiffness[i] + s.eos_stiffness[j]) * A * A + peff * 2.0 * units::pi * ps.reff;
-    const Vec3 vi{p.vx[i], p.vy[i], p.vz[i]}, vj{p.vx[j], p.vy[j], p.vz[j]};
-    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};  // separation and distance, once per pair
-    const double dist = std::sqrt(dot(d, d));
-    double heat = 0, conducted = 0;
-    // Pairwise artificial viscosity in compression: c = 2 zeta sqrt(k m_red), only while the
-    // pair closes; its work becomes heat shared by the pair.
-    if (law.damping_ratio > 0) {
-      const Vec3 nrm = d / dist;
-      const double vn = dot(vj - vi, nrm);
-      if (vn < 0) {
-        const double mred = ContactFriction::stick_mass(StickMass::effective, s.inertial_mass[i], s.inertial_mass[j]);
-        const double c = 2.0 * law.damping_ratio * std::sqrt(kc * mred);
-        f += nrm * (c * vn);
-        heat = c * vn * vn * dt;
+  const ContactLaws L{w, law.damping_ratio, law.conductivity, dt,
+                      dt > 0 && (law.friction.coulomb_coefficient > 0 || any_yield) ? 1.0 : 0.0, law.friction};
+  const bool minimum_stick = law.friction.stick == StickMass::minimum;
+  const int nthreads = omp_get_max_threads();
+  if (static_cast<int>(s.contact_stages.size()) < nthreads) s.contact_stages.resize(nthreads);
+  using Stage = ForceScratch::ContactStage;
+  constexpr std::size_t kLanes = 8;
+  // Each pair once, in blocks of each arena, by the thread that filled it: its force on i (minus
+  // it on j), the torques on both, its stiffness and heats.
+  const int narenas = static_cast<int>(s.arena_used.size());
+#pragma omp parallel
+  {
+    const int th = omp_get_thread_num(), nt = omp_get_num_threads();
+    Stage& st = s.contact_stages[th];
+    if (st.gx.size() < Stage::kBlock + kLanes) st.resize(Stage::kBlock + kLanes);  // once
+    for (int a = th; a < narenas; a += nt) {
+      ForceScratch::PairRecord* recs = s.arenas[a].data();
+      const std::uint32_t used = s.arena_used[a];
+      for (std::uint32_t r0 = 0; r0 < used; r0 += Stage::kBlock) {
+        const std::size_t n = std::min<std::size_t>(Stage::kBlock, used - r0);
+        ForceScratch::PairRecord* rec = recs + r0;
+        // 1. Stage the block's inputs.
+        for (std::size_t c = 0; c < n; ++c) {
+          const ForceScratch::PairRecord& ps = rec[c];
+          const std::int32_t i = ps.i, j = ps.j;
+          st.gx[c] = ps.gx; st.gy[c] = ps.gy; st.gz[c] = ps.gz;
+          st.tix[c] = ps.ttix; st.tiy[c] = ps.ttiy; st.tiz[c] = ps.ttiz;
+          st.tjx[c] = ps.ttjx; st.tjy[c] = ps.ttjy; st.tjz[c] = ps.ttjz;
+          st.area[c] = ps.area; st.reff[c] = ps.reff; st.rdi[c] = ps.rdi; st.rdj[c] = ps.rdj;
+          st.peff[c] = w * (p.pressure[i] + p.pressure[j]);
+          st.bulk[c] = w * w * (s.eos_stiffness[i] + s.eos_stiffness[j]);
+          st.dx[c] = p.x[j] - p.x[i]; st.dy[c] = p.y[j] - p.y[i]; st.dz[c] = p.z[j] - p.z[i];
+          st.vix[c] = p.vx[i]; st.viy[c] = p.vy[i]; st.viz[c] = p.vz[i];
+          st.vjx[c] = p.vx[j]; st.vjy[c] = p.vy[j]; st.vjz[c] = p.vz[j];
+          st.wix[c] = s.wx[i]; st.wiy[c] = s.wy[i]; st.wiz[c] = s.wz[i];
+          st.wjx[c] = s.wx[j]; st.wjy[c] = s.wy[j]; st.wjz[c] = s.wz[j];
+          st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
+          st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
+          st.imi[c] = s.inv_inertial_mass[i]; st.imj[c] = s.inv_inertial_mass[j];
+          // a particle that does not turn on its own (fixed, in a rigid body) adds no compliance
+          const double roti = s.inv_rot[i] != 0 ? 1.0 : 0.0, rotj = s.inv_rot[j] != 0 ? 1.0 : 0.0;
+          st.iix[c] = roti * p.inv_ix[i]; st.iiy[c] = roti * p.inv_iy[i]; st.iiz[c] = roti * p.inv_iz[i];
+          st.ijx[c] = rotj * p.inv_ix[j]; st.ijy[c] = rotj * p.inv_iy[j]; st.ijz[c] = rotj * p.inv_iz[j];
+          st.tau0[c] = 0.5 * (materials[p.material[i]].bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
+          st.busy[c] = static_cast<double>(std::max(1, std::max(s.contacts[i], s.contacts[j])));
+          st.mmin[c] = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
+          st.dT[c] = p.temperature[j] - p.temperature[i];
+        }
+        // 2. Every pair of the block in one vectorised loop, padded to whole vectors with copies
+        //    of the first pair, so every pair takes the same (vector) path and rounds the same
+        //    wherever it falls in its block.
+        const std::size_t padded = (n + kLanes - 1) / kLanes * kLanes;
+        for (std::size_t c = n; c < padded; ++c) st.copy(0, c);
+        if (minimum_stick) contact_block<true>(L, st, padded); else contact_block<false>(L, st, padded);
+        // 3. The results into the records.
+        for (std::size_t c = 0; c < n; ++c) {
+          ForceScratch::PairRecord& ps = rec[c];
+          ps.fx = st.fx[c]; ps.fy = st.fy[c]; ps.fz = st.fz[c];
+          ps.tix = st.oix[c]; ps.tiy = st.oiy[c]; ps.tiz = st.oiz[c];
+          ps.tjx = st.ojx[c]; ps.tjy = st.ojy[c]; ps.tjz = st.ojz[c];
+          ps.kc = static_cast<float>(st.kc[c]);
+          ps.heat = static_cast<float>(st.heat[c]);
+          ps.conducted = static_cast<float>(st.conducted[c]);
+          ps.friction_heat = 0;
+          ps.frx = static_cast<float>(st.frx[c]);  // for the heat (compute_friction_heat)
+          ps.fry = static_cast<float>(st.fry[c]);
+          ps.frz = static_cast<float>(st.frz[c]);
+          ps.nx = static_cast<float>(st.nx[c]); ps.ny = static_cast<float>(st.ny[c]); ps.nz = static_cast<float>(st.nz[c]);
+          ps.lev_i = static_cast<float>(st.lev_i[c]);
+          ps.lev_j = static_cast<float>(st.lev_j[c]);
+        }
       }
     }
-    if (law.conductivity > 0) conducted = law.conductivity * A / dist * (p.temperature[j] - p.temperature[i]) * dt;
-    // Contact friction (eqs 5.30-5.42) on i; minus it on j, at the same contact point.
-    if (friction_on && A > 0) {
-      const double tau0 = 0.5 * (materials[p.material[i]].bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
-      const double tau = fr.shear_stress(peff, tau0);
-      const ContactPoint cp = contact_point(d, dist, ps);
-      const Vec3 vt = tau > 0 ? contact_slip(cp, vi, Vec3{s.wx[i], s.wy[i], s.wz[i]}, vj, Vec3{s.wx[j], s.wy[j], s.wz[j]})
-                              : Vec3{};
-      const double vt_norm = norm(vt);
-      if (vt_norm > 0) {
-        // The pair's compliance K: the change of the contact-point slip per unit tangential
-        // impulse along it, from the translation and rotation of both particles (1 / K is the
-        // pair's effective mass for sliding).
-        const Vec3 t_dir = vt / vt_norm;
-        const double K = (inverse_mass(i) + inverse_mass(j)) + (rot_compliance(i, cp.rci, t_dir) + rot_compliance(j, cp.rcj, t_dir));
-        double m_stick;
-        if (fr.stick == StickMass::minimum) {
-          m_stick = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
-        } else {  // shared by the busier particle's contacts so their stick impulses cannot overshoot
-          m_stick = 1.0 / (K * std::max(1, std::max(s.contacts[i], s.contacts[j])));
-        }
-        const FrictionResult r = ContactFriction::force(tau, A, vt, m_stick, dt);
-        if (r.power > 0) {
-          f += r.force;
-          ti += cross(cp.rci, r.force);
-          tj -= cross(cp.rcj, r.force);
-          ps.frx = static_cast<float>(r.force.x);  // for the heat (compute_friction_heat)
-          ps.fry = static_cast<float>(r.force.y);
-          ps.frz = static_cast<float>(r.force.z);
-          ps.nx = static_cast<float>(cp.n.x); ps.ny = static_cast<float>(cp.n.y); ps.nz = static_cast<float>(cp.n.z);
-          ps.lev_i = static_cast<float>(cp.lev_i);
-          ps.lev_j = static_cast<float>(cp.lev_j);
-        }
-      }
-    }
-    ps.fx = f.x; ps.fy = f.y; ps.fz = f.z;
-    ps.tix = ti.x; ps.tiy = ti.y; ps.tiz = ti.z;
-    ps.tjx = tj.x; ps.tjy = tj.y; ps.tjz = tj.z;
-    ps.kc = static_cast<float>(kc);
-    ps.heat = static_cast<float>(heat);
-    ps.conducted = static_cast<float>(conducted);
-  });
+  }
   // Each free particle gathers its pairs: the heat all to it when its partner is fixed, half
   // otherwise; conduction only between free particles.
 #pragma omp parallel

@@ -1,6 +1,7 @@
 #pragma once
 // The loops that apply the material laws over bars and contacts. Each loop runs over particles
 // (OpenMP), reads its neighbours and writes only its own particle's entries.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -94,24 +95,71 @@ struct ForceScratch {
     std::vector<double> dx, dy, dz, qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, ia, ib, ic, ja, jb, jc;
     // outputs: PairOverlap's volume, area, r_eff and gradients, and the two directional radii
     std::vector<double> ov, area, reff, gx, gy, gz, tix, tiy, tiz, tjx, tjy, tjz, rdi, rdj;
-    template <class F>
-    void for_each_array(F&& f) {
-      for (auto* v : {&dx, &dy, &dz, &qiw, &qix, &qiy, &qiz, &qjw, &qjx, &qjy, &qjz, &ia, &ib, &ic, &ja, &jb, &jc, &ov,
-                      &area, &reff, &gx, &gy, &gz, &tix, &tiy, &tiz, &tjx, &tjy, &tjz, &rdi, &rdj})
-        f(*v);
-    }
-    void copy(std::size_t from, std::size_t to) {
-      pair[to] = pair[from];
-      for_each_array([&](std::vector<double>& v) { v[to] = v[from]; });
+    // every double array (S: OverlapStage or const OverlapStage)
+    template <class S>
+    static auto arrays(S& st) {
+      return std::array{&st.dx, &st.dy, &st.dz, &st.qiw, &st.qix, &st.qiy, &st.qiz, &st.qjw, &st.qjx, &st.qjy,
+                        &st.qjz, &st.ia, &st.ib, &st.ic, &st.ja, &st.jb, &st.jc, &st.ov, &st.area, &st.reff, &st.gx,
+                        &st.gy, &st.gz, &st.tix, &st.tiy, &st.tiz, &st.tjx, &st.tjy, &st.tjz, &st.rdi, &st.rdj};
     }
     std::size_t size() const { return pair.size(); }
     void resize(std::size_t n) {  // (grows rarely: kept between steps)
       pair.resize(n);
-      for_each_array([&](std::vector<double>& v) { v.resize(n); });
+      for (auto* v : arrays(*this)) v->resize(n);
     }
-    std::size_t bytes() const { return pair.capacity() * (sizeof(std::uint32_t) + 31 * sizeof(double)); }
+    void copy(std::size_t from, std::size_t to) {
+      pair[to] = pair[from];
+      for (auto* v : arrays(*this)) (*v)[to] = (*v)[from];
+    }
+    std::size_t bytes() const {
+      std::size_t b = pair.capacity() * sizeof(std::uint32_t);
+      for (const auto* v : arrays(*this)) b += v->capacity() * sizeof(double);
+      return b;
+    }
   };
   std::vector<OverlapStage> stages;
+  // Per thread: contact pass 2's records of one block, staged the same way (each pair's inputs
+  // from its record and its two particles, and its outputs, as arrays).
+  struct ContactStage {
+    static constexpr std::size_t kBlock = 256;  // records per block (plus padding to whole vectors)
+    // inputs: the overlap's gradients, area, radius and directional radii (from the record); the
+    // pair's pressure w (P_i + P_j) and bulk stiffness w^2 (K_i + K_j); d = c_j - c_i; both
+    // velocities, angular velocities and orientations; inverse masses and
+    // inverse principal moments (0: immovable, does not turn); the yield stress, the larger
+    // contact count, the smaller mass (for StickMass::minimum) and the temperature difference
+    // T_j - T_i.
+    std::vector<double> gx, gy, gz, tix, tiy, tiz, tjx, tjy, tjz, area, reff, rdi, rdj, peff, bulk, dx, dy, dz, vix,
+        viy, viz, vjx, vjy, vjz, wix, wiy, wiz, wjx, wjy, wjz, qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, imi, imj, iix, iiy, iiz, ijx, ijy,
+        ijz, tau0, busy, mmin, dT;
+    // outputs: force on i, torques on i and j, stiffness, viscous and conducted heat, the friction
+    // force on i and where it acts (unit normal, levers)
+    std::vector<double> fx, fy, fz, oix, oiy, oiz, ojx, ojy, ojz, kc, heat, conducted, frx, fry, frz, nx, ny, nz,
+        lev_i, lev_j;
+    template <class S>
+    static auto arrays(S& st) {
+      return std::array{&st.gx, &st.gy, &st.gz, &st.tix, &st.tiy, &st.tiz, &st.tjx, &st.tjy, &st.tjz, &st.area,
+                        &st.reff, &st.rdi, &st.rdj, &st.peff, &st.bulk, &st.dx, &st.dy, &st.dz, &st.vix, &st.viy,
+                        &st.viz, &st.vjx, &st.vjy, &st.vjz, &st.wix, &st.wiy, &st.wiz, &st.wjx, &st.wjy, &st.wjz,
+                        &st.qiw, &st.qix, &st.qiy, &st.qiz, &st.qjw, &st.qjx, &st.qjy, &st.qjz, &st.imi, &st.imj,
+                        &st.iix, &st.iiy, &st.iiz, &st.ijx, &st.ijy, &st.ijz, &st.tau0, &st.busy, &st.mmin, &st.dT,
+                        &st.fx, &st.fy, &st.fz, &st.oix, &st.oiy, &st.oiz, &st.ojx, &st.ojy, &st.ojz, &st.kc,
+                        &st.heat, &st.conducted, &st.frx, &st.fry, &st.frz, &st.nx, &st.ny, &st.nz, &st.lev_i,
+                        &st.lev_j};
+    }
+    void resize(std::size_t n) {
+      for (auto* v : arrays(*this)) v->resize(n);
+    }
+    void copy(std::size_t from, std::size_t to) {
+      for (auto* v : arrays(*this)) (*v)[to] = (*v)[from];
+    }
+    std::size_t bytes() const {
+      std::size_t b = 0;
+      for (const auto* v : arrays(*this)) b += v->capacity() * sizeof(double);
+      return b;
+    }
+  };
+  std::vector<ContactStage> contact_stages;
+  std::vector<double> inv_inertial_mass;  // 1 / inertial_mass, 0 for an immovable particle
   void resize_particles(std::size_t n);
   std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);

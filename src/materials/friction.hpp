@@ -53,17 +53,20 @@ struct ContactFriction {
     return rule == StickMass::minimum ? std::min(m_i, m_j) : m_i * m_j / (m_i + m_j);
   }
 
-  // The law itself, eqs 5.30-5.35: force on i against its slip v_t, capped at tau A.
+  // The law itself, eqs 5.30-5.35: force on i against its slip v_t, capped at tau A. Without
+  // branches (a contact loop vectorises over it): with no slip, stress, area, step or mass the
+  // force and power are zero.
   static FrictionResult force(double tau, double area, const Vec3& v_t, double m_stick, double dt) {
-    FrictionResult r;
     const double vt = norm(v_t);
-    if (!(vt > 0) || !(tau > 0) || !(area > 0) || !(dt > 0) || !(m_stick > 0)) return r;
+    const bool active = (vt > 0) & (tau > 0) & (area > 0) & (dt > 0) & (m_stick > 0);
     const double cap = tau * area;             // eq 5.30
     const double linear = m_stick * vt / dt;   // eq 5.33 / 5.35
     const double mag = std::min(cap, linear);
-    r.sliding = linear > cap;
-    r.force = v_t * (-mag / vt);
-    r.power = mag * vt;
+    FrictionResult r;
+    r.sliding = active & (linear > cap);
+    const double scale = -mag / vt;
+    r.force = v_t * (active ? scale : 0.0);
+    r.power = active ? mag * vt : 0.0;
     return r;
   }
 

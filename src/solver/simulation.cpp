@@ -176,6 +176,7 @@ void Simulation::initialize() {
     scratch.inv_c2[i] = 1.0 / (particles.az[i] * particles.az[i]);
     const int b = particles.body[i];
     scratch.inertial_mass[i] = particles.fixed[i] ? 0.0 : (b >= 0 ? bodies[b].mass : particles.mass[i]);
+    scratch.inv_inertial_mass[i] = scratch.inertial_mass[i] > 0 ? 1.0 / scratch.inertial_mass[i] : 0.0;
     // Whether the particle turns on its own at its contacts (friction's compliance): free
     // particles do; rigid-body particles turn with their (heavy) body, fixed ones not at all.
     scratch.inv_rot[i] = (particles.fixed[i] || b >= 0)
