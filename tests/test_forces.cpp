@@ -286,7 +286,16 @@ void check_neighbor_list(double width, double thickness) {
     }
     const std::int32_t a = nl.first_above(i);
     for (int k = 0; k < nl.count(i); ++k) EXPECT_EQ(r[k] > i, k >= a);
+    // the flat list of upper pairs holds exactly the row's tail above i, in order
+    ASSERT_EQ(nl.upper_begin(i + 1) - nl.upper_begin(i), static_cast<std::size_t>(nl.count(i) - a));
+    for (int k = a; k < nl.count(i); ++k) {
+      const std::size_t u = nl.upper_begin(i) + static_cast<std::size_t>(k - a);
+      EXPECT_EQ(nl.upper_i()[u], i);
+      EXPECT_EQ(nl.upper_j()[u], r[k]);
+      EXPECT_EQ(nl.upper_slot()[u], nl.slot(i, k));
+    }
   }
+  EXPECT_EQ(nl.upper_pairs(), nl.pairs() / 2);
   EXPECT_GT(expected_pairs, 400u);   // the cloud is dense enough to test something
   EXPECT_GT(excluded_near, 50u);     // and the exclusions are exercised
 }
@@ -294,3 +303,57 @@ void check_neighbor_list(double width, double thickness) {
 
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThinSheet) { check_neighbor_list(1.2, 0.03); }
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThickStack) { check_neighbor_list(0.6, 0.6); }
+
+// The overlap pass stages its pairs and computes them in a vectorised loop (forces.cpp,
+// overlap_block): every pair that overlaps must get a record, and each record must hold what the
+// one-pair functions give for that pair alone, in a cloud large enough for several blocks of
+// rows and partial vectors.
+TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
+  Simulation sim;
+  sim.materials = {kevlar_km2()};
+  sim.params.skin = 0.004;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = 1500;
+  for (int i = 0; i < n; ++i) {
+    ParticleInit pi;
+    pi.position = {0.6 * u(rng), 0.6 * u(rng), 0.04 * u(rng)};
+    pi.orientation = random_quat(rng);
+    pi.semi_axes = {0.008 + 0.006 * u(rng), 0.006 + 0.003 * u(rng), 0.004 + 0.002 * u(rng)};  // each its own shape
+    pi.mass = 6.4e-6;
+    sim.particles.add(pi);
+  }
+  sim.initialize();
+  const auto& p = sim.particles;
+  const auto& s = sim.scratch;
+  const auto& nl = sim.neighbors;
+  std::size_t overlapping = 0, matched = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (int k = nl.first_above(i); k < nl.count(i); ++k) {
+      const std::int32_t j = nl.row(i)[k];
+      const Vec3 d = p.position(j) - p.position(i);
+      const double dist = norm(d);
+      const Vec3 nrm = d / dist;
+      const PairOverlap po = pair_overlap(d, dist, directional_radius(p.orientation(i), Vec3{s.inv_a2[i], s.inv_b2[i], s.inv_c2[i]}, nrm, dist),
+                                          directional_radius(p.orientation(j), Vec3{s.inv_a2[j], s.inv_b2[j], s.inv_c2[j]}, nrm, dist));
+      if (!(po.volume > 0)) continue;
+      ++overlapping;
+      // its record, from i's packed row
+      const ForceScratch::PairRecord* rec = nullptr;
+      for (int m = 0; m < s.pair_count[i]; ++m)
+        if (s.pair(nl, i, m).j == j) rec = &s.pair(nl, i, m);
+      ASSERT_NE(rec, nullptr) << i << " " << j;
+      const double g = norm(po.grad_xj), t = std::max(norm(po.grad_theta_i), norm(po.grad_theta_j));
+      EXPECT_NEAR(rec->ov, po.volume, 1e-12 * po.volume);
+      EXPECT_NEAR(rec->area, po.area, 1e-12 * po.area);
+      EXPECT_NEAR(rec->reff, po.r_eff, 1e-12 * po.r_eff);
+      EXPECT_LT(norm(Vec3{rec->gx, rec->gy, rec->gz} - po.grad_xj), 1e-12 * g);
+      EXPECT_LT(norm(Vec3{rec->ttix, rec->ttiy, rec->ttiz} - po.grad_theta_i), 1e-12 * t + 1e-300);
+      EXPECT_LT(norm(Vec3{rec->ttjx, rec->ttjy, rec->ttjz} - po.grad_theta_j), 1e-12 * t + 1e-300);
+      ++matched;
+    }
+  }
+  EXPECT_EQ(s.touching_pairs(), overlapping);  // no record for a pair that does not overlap
+  EXPECT_EQ(matched, overlapping);
+  EXPECT_GT(overlapping, 300u);  // dense enough: many blocks and vector tails
+}

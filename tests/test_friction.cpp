@@ -261,3 +261,52 @@ TEST(ContactFriction, EnergyIsConservedWithCoulombFrictionInAMovingCluster) {
   EXPECT_GT(e.dissipated_friction - Q0, 1e-3 * E0);
   EXPECT_NEAR(e.total(), E0, 2e-3 * E0);
 }
+
+// The stick impulse uses the pair's full compliance: both particles' translation and rotation
+// (compute_contact_forces, K). Two equal free spheres touching along x slide past each other
+// along y, slowly enough to stick: the contact-point slip must fall towards zero without turning
+// round. Leaving out one particle's rotational compliance (K = 4.5/m instead of 7/m) makes the
+// impulse 1.56 times too large and the slip rings, changing sign every step.
+TEST(ContactFriction, StickImpulseUsesBothParticlesRotationalCompliance) {
+  Simulation sim;
+  Material mat = kevlar_km2();
+  mat.bingham_yield_stress = 1.0;  // Mbar: the cap tau A is far above the stick force
+  sim.materials = {mat};
+  sim.params.contact.damping_ratio = 0;
+  sim.params.contact.friction.coulomb_coefficient = 0;
+  sim.params.skin = 0.02;
+  const double r = 0.01, delta = 0.002, v0 = 1e-3, m = 6.4e-6;
+  for (int k = 0; k < 2; ++k) {
+    ParticleInit pi;
+    pi.position = {k * (2 * r - delta), 0, 0};
+    pi.semi_axes = {r, r, r};
+    pi.mass = m;
+    pi.velocity = {0, k == 0 ? v0 : -v0, 0};
+    sim.particles.add(pi);
+  }
+  sim.set_fixed_dt(5e-4);
+  sim.initialize();  // stress free: the initial overlap is the reference
+  const auto& p = sim.particles;
+  auto slip = [&] {  // of particle 0 relative to 1 at the contact point (midway), along y
+    Vec3 w[2];
+    for (int k = 0; k < 2; ++k)
+      w[k] = world_angular_velocity(p.orientation(k), {p.lx[k], p.ly[k], p.lz[k]}, {p.inv_ix[k], p.inv_iy[k], p.inv_iz[k]});
+    const Vec3 rc0{0.5 * (2 * r - delta), 0, 0}, rc1 = rc0 * -1.0;
+    return (p.velocity(0) + cross(w[0], rc0) - p.velocity(1) - cross(w[1], rc1)).y;
+  };
+  const double s0 = slip();
+  ASSERT_NEAR(s0, 2 * v0, 1e-15);
+  // The first step takes half of the first force's impulse (velocity Verlet); from the second on,
+  // the exact compliance holds the contact point: the slip stays at zero to rounding (measured
+  // below 1e-7 s0), where an impulse 1.56 times too large would leave -0.03 s0, then +0.016 s0...
+  for (int step = 0; step < 10; ++step) {
+    sim.step();
+    const double s = slip();
+    if (step == 0) {
+      EXPECT_GT(s, 0.0);
+      EXPECT_LT(s, s0);
+    } else {
+      EXPECT_LT(std::abs(s), 1e-5 * s0) << "step " << step;
+    }
+  }
+}
