@@ -310,3 +310,40 @@ TEST(ContactFriction, StickImpulseUsesBothParticlesRotationalCompliance) {
     }
   }
 }
+
+// The friction force of contact pass 2, for both stick rules (each runs its own instance of the
+// vectorised loop): two equal free spheres touching along x slide along y at 2 v0, not yet
+// turning; the cap tau A is far above, so the force is the stick force m_stick |v_t| / dt, with
+// m_stick the pair's effective mass for sliding, 1 / (2/m + 2 l^2 / I) (translation and rotation
+// of both, lever l from each centre to the contact point, I = 2/5 m r^2), or min(m_i, m_j) = m.
+TEST(ContactFriction, PassTwoGivesTheStickForceOfEitherRule) {
+  for (const StickMass rule : {StickMass::effective, StickMass::minimum}) {
+    Simulation sim;
+    Material mat = kevlar_km2();
+    mat.bingham_yield_stress = 1.0;
+    sim.materials = {mat};
+    sim.params.contact.damping_ratio = 0;
+    sim.params.contact.friction.coulomb_coefficient = 0;
+    sim.params.contact.friction.stick = rule;
+    sim.params.skin = 0.02;
+    const double r = 0.01, delta = 0.002, v0 = 1e-3, m = 6.4e-6, dt = 5e-4;
+    for (int k = 0; k < 2; ++k) {
+      ParticleInit pi;
+      pi.position = {k * (2 * r - delta), 0, 0};
+      pi.semi_axes = {r, r, r};
+      pi.mass = m;
+      pi.velocity = {0, k == 0 ? v0 : -v0, 0};
+      sim.particles.add(pi);
+    }
+    sim.set_fixed_dt(dt);
+    sim.initialize();
+    ASSERT_EQ(sim.scratch.touching_pairs(), 1u);
+    const auto& rec = sim.scratch.pair(sim.neighbors, 0, 0);
+    const double lever = r - 0.5 * delta, inertia = 0.4 * m * r * r;
+    const double m_stick = rule == StickMass::minimum ? m : 1.0 / (2.0 / m + 2.0 * lever * lever / inertia);
+    const double expected = m_stick * 2 * v0 / dt;
+    EXPECT_NEAR(rec.fry, -expected, 1e-6 * expected) << static_cast<int>(rule);  // against i's slip (+y)
+    EXPECT_EQ(rec.frx, 0.0f);
+    EXPECT_LT(std::abs(rec.frz), 1e-6 * expected);
+  }
+}
