@@ -262,30 +262,43 @@ TEST(ContactFriction, EnergyIsConservedWithCoulombFrictionInAMovingCluster) {
   EXPECT_NEAR(e.total(), E0, 2e-3 * E0);
 }
 
+// Two equal free spheres (radius r, mass m) touching along x with overlap delta, stress free,
+// sliding past each other along y at +-v0, not yet turning; a Bingham yield stress far above the
+// stick force (no Coulomb part, no viscosity).
+struct SlidingSpheres {
+  Simulation sim;
+  double r = 0.01, delta = 0.002, v0 = 1e-3, m = 6.4e-6, dt = 5e-4;
+  void build(StickMass rule = StickMass::effective) {
+    Material mat = kevlar_km2();
+    mat.bingham_yield_stress = 1.0;  // Mbar: the cap tau A is far above the stick force
+    sim.materials = {mat};
+    sim.params.contact.damping_ratio = 0;
+    sim.params.contact.friction.coulomb_coefficient = 0;
+    sim.params.contact.friction.stick = rule;
+    sim.params.skin = 0.02;
+    for (int k = 0; k < 2; ++k) {
+      ParticleInit pi;
+      pi.position = {k * (2 * r - delta), 0, 0};
+      pi.semi_axes = {r, r, r};
+      pi.mass = m;
+      pi.velocity = {0, k == 0 ? v0 : -v0, 0};
+      sim.particles.add(pi);
+    }
+    sim.set_fixed_dt(dt);
+    sim.initialize();  // stress free: the initial overlap is the reference
+  }
+};
+
 // The stick impulse uses the pair's full compliance: both particles' translation and rotation
 // (compute_contact_forces, K). Two equal free spheres touching along x slide past each other
 // along y, slowly enough to stick: the contact-point slip must fall towards zero without turning
 // round. Leaving out one particle's rotational compliance (K = 4.5/m instead of 7/m) makes the
 // impulse 1.56 times too large and the slip rings, changing sign every step.
 TEST(ContactFriction, StickImpulseUsesBothParticlesRotationalCompliance) {
-  Simulation sim;
-  Material mat = kevlar_km2();
-  mat.bingham_yield_stress = 1.0;  // Mbar: the cap tau A is far above the stick force
-  sim.materials = {mat};
-  sim.params.contact.damping_ratio = 0;
-  sim.params.contact.friction.coulomb_coefficient = 0;
-  sim.params.skin = 0.02;
-  const double r = 0.01, delta = 0.002, v0 = 1e-3, m = 6.4e-6;
-  for (int k = 0; k < 2; ++k) {
-    ParticleInit pi;
-    pi.position = {k * (2 * r - delta), 0, 0};
-    pi.semi_axes = {r, r, r};
-    pi.mass = m;
-    pi.velocity = {0, k == 0 ? v0 : -v0, 0};
-    sim.particles.add(pi);
-  }
-  sim.set_fixed_dt(5e-4);
-  sim.initialize();  // stress free: the initial overlap is the reference
+  SlidingSpheres c;
+  c.build();
+  const Simulation& sim = c.sim;
+  const double r = c.r, delta = c.delta, v0 = c.v0;
   const auto& p = sim.particles;
   auto slip = [&] {  // of particle 0 relative to 1 at the contact point (midway), along y
     Vec3 w[2];
@@ -300,7 +313,7 @@ TEST(ContactFriction, StickImpulseUsesBothParticlesRotationalCompliance) {
   // the exact compliance holds the contact point: the slip stays at zero to rounding (measured
   // below 1e-7 s0), where an impulse 1.56 times too large would leave -0.03 s0, then +0.016 s0...
   for (int step = 0; step < 10; ++step) {
-    sim.step();
+    c.sim.step();
     const double s = slip();
     if (step == 0) {
       EXPECT_GT(s, 0.0);
@@ -318,25 +331,10 @@ TEST(ContactFriction, StickImpulseUsesBothParticlesRotationalCompliance) {
 // of both, lever l from each centre to the contact point, I = 2/5 m r^2), or min(m_i, m_j) = m.
 TEST(ContactFriction, PassTwoGivesTheStickForceOfEitherRule) {
   for (const StickMass rule : {StickMass::effective, StickMass::minimum}) {
-    Simulation sim;
-    Material mat = kevlar_km2();
-    mat.bingham_yield_stress = 1.0;
-    sim.materials = {mat};
-    sim.params.contact.damping_ratio = 0;
-    sim.params.contact.friction.coulomb_coefficient = 0;
-    sim.params.contact.friction.stick = rule;
-    sim.params.skin = 0.02;
-    const double r = 0.01, delta = 0.002, v0 = 1e-3, m = 6.4e-6, dt = 5e-4;
-    for (int k = 0; k < 2; ++k) {
-      ParticleInit pi;
-      pi.position = {k * (2 * r - delta), 0, 0};
-      pi.semi_axes = {r, r, r};
-      pi.mass = m;
-      pi.velocity = {0, k == 0 ? v0 : -v0, 0};
-      sim.particles.add(pi);
-    }
-    sim.set_fixed_dt(dt);
-    sim.initialize();
+    SlidingSpheres c;
+    c.build(rule);
+    const Simulation& sim = c.sim;
+    const double r = c.r, delta = c.delta, v0 = c.v0, m = c.m, dt = c.dt;
     ASSERT_EQ(sim.scratch.touching_pairs(), 1u);
     const auto& rec = sim.scratch.pair(sim.neighbors, 0, 0);
     const double lever = r - 0.5 * delta, inertia = 0.4 * m * r * r;

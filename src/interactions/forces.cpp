@@ -67,8 +67,6 @@ void update_angular_velocities(const ParticleState& p, ForceScratch& s) {
 }
 
 namespace {
-// Inverse squared semi-axes (1/a^2, 1/b^2, 1/c^2) of particle i, for its directional radius.
-inline Vec3 inverse_square_axes(const ForceScratch& s, std::size_t i) { return {s.inv_a2[i], s.inv_b2[i], s.inv_c2[i]}; }
 // Where a touching pair's friction acts: the plane of the lens circle, at lev_i from c_i and lev_j
 // from c_j along the unit line of centres n (r_i, r_j the directional radii of the overlap
 // model). Computed from j's row, n flips sign and the levers swap, so the contact point is the same.
@@ -259,12 +257,12 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         const double dist2 = dx * dx + dy * dy + dz * dz;
         const double reach = s.reach[i] + s.reach[j];
         cand[nc] = static_cast<std::uint32_t>(u);
+        st.dx[nc] = dx; st.dy[nc] = dy; st.dz[nc] = dz;
         nc += (dist2 < reach * reach) & (dist2 > 0) ? 1 : 0;
       }
-      // 2. Their inputs, staged.
+      // 2. The rest of their inputs, staged.
       for (std::size_t c = 0; c < nc; ++c) {
         const std::int32_t i = up_i[cand[c]], j = up_j[cand[c]];
-        st.dx[c] = p.x[j] - p.x[i]; st.dy[c] = p.y[j] - p.y[i]; st.dz[c] = p.z[j] - p.z[i];
         st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
         st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
         st.ia[c] = s.inv_a2[i]; st.ib[c] = s.inv_b2[i]; st.ic[c] = s.inv_c2[i];
@@ -348,10 +346,10 @@ template <bool kMinimumStick>
     double peff, double bulk, double dx, double dy, double dz, double vix, double viy, double viz, double vjx,
     double vjy, double vjz, double wix, double wiy, double wiz, double wjx, double wjy, double wjz, double qiw,
     double qix, double qiy, double qiz, double qjw, double qjx, double qjy, double qjz, double imi, double imj,
-    double iix, double iiy, double iiz, double ijx, double ijy, double ijz, double tau0, double busy, double mmin,
-    double dT, double& o_fx, double& o_fy, double& o_fz, double& o_oix, double& o_oiy, double& o_oiz, double& o_ojx,
-    double& o_ojy, double& o_ojz, double& o_kc, double& o_heat, double& o_conducted, double& o_frx, double& o_fry,
-    double& o_frz, double& o_nx, double& o_ny, double& o_nz, double& o_lev_i, double& o_lev_j) {
+    double iix, double iiy, double iiz, double ijx, double ijy, double ijz, double tau0, double busy, double mred,
+    double mmin, double dT, double& o_fx, double& o_fy, double& o_fz, double& o_oix, double& o_oiy, double& o_oiz,
+    double& o_ojx, double& o_ojy, double& o_ojz, double& o_kc, double& o_heat, double& o_conducted, double& o_frx,
+    double& o_fry, double& o_frz, double& o_nx, double& o_ny, double& o_nz, double& o_lev_i, double& o_lev_j) {
   Vec3 f = Vec3{gx, gy, gz} * peff;
   Vec3 ti = Vec3{tix, tiy, tiz} * (-peff);
   Vec3 tj = Vec3{tjx, tjy, tjz} * (-peff);
@@ -369,8 +367,6 @@ template <bool kMinimumStick>
   const double vn = dot(vj - vi, nrm);
   // (every value is computed and then selected: a select of two computed values vectorises, an
   // operation inside a condition does not)
-  const double msum = imi + imj, inv_msum = 1.0 / msum;
-  const double mred = msum > 0 ? inv_msum : 0.0;
   const double cvisc = 2.0 * L.damping_ratio * std::sqrt(kc * mred);
   const bool closing = vn < 0;  // (with no viscosity cvisc is 0)
   const double fvisc = cvisc * vn, hvisc = fvisc * vn * L.dt;
@@ -466,6 +462,7 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
   const double* __restrict a_ijz = st.ijz.data();
   const double* __restrict a_tau0 = st.tau0.data();
   const double* __restrict a_busy = st.busy.data();
+  const double* __restrict a_mred = st.mred.data();
   const double* __restrict a_mmin = st.mmin.data();
   const double* __restrict a_dT = st.dT.data();
   double* __restrict b_fx = st.fx.data();
@@ -494,9 +491,9 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
         a_tjz[c], a_area[c], a_reff[c], a_rdi[c], a_rdj[c], a_peff[c], a_bulk[c], a_dx[c], a_dy[c], a_dz[c], a_vix[c],
         a_viy[c], a_viz[c], a_vjx[c], a_vjy[c], a_vjz[c], a_wix[c], a_wiy[c], a_wiz[c], a_wjx[c], a_wjy[c], a_wjz[c],
         a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c], a_imi[c], a_imj[c], a_iix[c],
-        a_iiy[c], a_iiz[c], a_ijx[c], a_ijy[c], a_ijz[c], a_tau0[c], a_busy[c], a_mmin[c], a_dT[c], b_fx[c], b_fy[c],
-        b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c], b_conducted[c],
-        b_frx[c], b_fry[c], b_frz[c], b_nx[c], b_ny[c], b_nz[c], b_lev_i[c], b_lev_j[c]);
+        a_iiy[c], a_iiz[c], a_ijx[c], a_ijy[c], a_ijz[c], a_tau0[c], a_busy[c], a_mred[c], a_mmin[c], a_dT[c],
+        b_fx[c], b_fy[c], b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c],
+        b_conducted[c], b_frx[c], b_fry[c], b_frz[c], b_nx[c], b_ny[c], b_nz[c], b_lev_i[c], b_lev_j[c]);
 }
 }  // namespace
 
@@ -551,7 +548,11 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           st.ijx[c] = rotj * p.inv_ix[j]; st.ijy[c] = rotj * p.inv_iy[j]; st.ijz[c] = rotj * p.inv_iz[j];
           st.tau0[c] = 0.5 * (materials[p.material[i]].bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
           st.busy[c] = static_cast<double>(std::max(1, std::max(s.contacts[i], s.contacts[j])));
-          st.mmin[c] = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
+          // the stick masses of the law: the pair's reduced mass (the viscosity's), and the smaller
+          // mass for the minimum rule (only that rule reads it)
+          st.mred[c] = ContactFriction::stick_mass(StickMass::effective, s.inertial_mass[i], s.inertial_mass[j]);
+          if (minimum_stick)
+            st.mmin[c] = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
           st.dT[c] = p.temperature[j] - p.temperature[i];
         }
         // 2. Every pair of the block in one vectorised loop, padded to whole vectors with copies

@@ -124,13 +124,14 @@ struct ForceScratch {
     static constexpr std::size_t kBlock = 256;  // records per block (plus padding to whole vectors)
     // inputs: the overlap's gradients, area, radius and directional radii (from the record); the
     // pair's pressure w (P_i + P_j) and bulk stiffness w^2 (K_i + K_j); d = c_j - c_i; both
-    // velocities, angular velocities and orientations; inverse masses and
-    // inverse principal moments (0: immovable, does not turn); the yield stress, the larger
-    // contact count, the smaller mass (for StickMass::minimum) and the temperature difference
-    // T_j - T_i.
-    std::vector<double> gx, gy, gz, tix, tiy, tiz, tjx, tjy, tjz, area, reff, rdi, rdj, peff, bulk, dx, dy, dz, vix,
-        viy, viz, vjx, vjy, vjz, wix, wiy, wiz, wjx, wjy, wjz, qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, imi, imj, iix, iiy, iiz, ijx, ijy,
-        ijz, tau0, busy, mmin, dT;
+    // velocities, angular velocities and orientations; inverse masses and inverse principal
+    // moments (0: immovable, does not turn); the yield stress, the larger contact count, the
+    // reduced mass, the smaller mass (for StickMass::minimum only) and the temperature
+    // difference T_j - T_i.
+    std::vector<double> gx, gy, gz, tix, tiy, tiz, tjx, tjy, tjz, area, reff, rdi, rdj, peff, bulk, dx, dy, dz;
+    std::vector<double> vix, viy, viz, vjx, vjy, vjz, wix, wiy, wiz, wjx, wjy, wjz;
+    std::vector<double> qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, imi, imj, iix, iiy, iiz, ijx, ijy, ijz;
+    std::vector<double> tau0, busy, mred, mmin, dT;
     // outputs: force on i, torques on i and j, stiffness, viscous and conducted heat, the friction
     // force on i and where it acts (unit normal, levers)
     std::vector<double> fx, fy, fz, oix, oiy, oiz, ojx, ojy, ojz, kc, heat, conducted, frx, fry, frz, nx, ny, nz,
@@ -141,8 +142,8 @@ struct ForceScratch {
                         &st.reff, &st.rdi, &st.rdj, &st.peff, &st.bulk, &st.dx, &st.dy, &st.dz, &st.vix, &st.viy,
                         &st.viz, &st.vjx, &st.vjy, &st.vjz, &st.wix, &st.wiy, &st.wiz, &st.wjx, &st.wjy, &st.wjz,
                         &st.qiw, &st.qix, &st.qiy, &st.qiz, &st.qjw, &st.qjx, &st.qjy, &st.qjz, &st.imi, &st.imj,
-                        &st.iix, &st.iiy, &st.iiz, &st.ijx, &st.ijy, &st.ijz, &st.tau0, &st.busy, &st.mmin, &st.dT,
-                        &st.fx, &st.fy, &st.fz, &st.oix, &st.oiy, &st.oiz, &st.ojx, &st.ojy, &st.ojz, &st.kc,
+                        &st.iix, &st.iiy, &st.iiz, &st.ijx, &st.ijy, &st.ijz, &st.tau0, &st.busy, &st.mred, &st.mmin,
+                        &st.dT, &st.fx, &st.fy, &st.fz, &st.oix, &st.oiy, &st.oiz, &st.ojx, &st.ojy, &st.ojz, &st.kc,
                         &st.heat, &st.conducted, &st.frx, &st.fry, &st.frz, &st.nx, &st.ny, &st.nz, &st.lev_i,
                         &st.lev_j};
     }
