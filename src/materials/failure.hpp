@@ -27,10 +27,12 @@ struct RateDependentFailureStrain {
   double threshold_rate_per_us = 0.0;  // eps_dot_0 of eq 4.55, 1/us
   bool enabled = true;
 
+  // (computed, then selected: no branch, so the per-particle damage loop vectorises)
   constexpr double rate(double eps_f, double eps_dot) const {
-    if (!enabled || eps_dot <= threshold_rate_per_us || eps_dot <= 0 || eps_f >= eps_f_max) return 0.0;
+    const bool on = enabled && eps_dot > threshold_rate_per_us && eps_dot > 0 && eps_f < eps_f_max;
     const double g = gamma_us * eps_dot;
-    return g / (1.0 + g) * eps_dot;
+    const double r = g / (1.0 + g) * eps_dot;
+    return on ? r : 0.0;
   }
   constexpr double advance(double eps_f, double eps_dot, double dt) const {
     return std::min(eps_f_max, eps_f + rate(eps_f, eps_dot) * dt);

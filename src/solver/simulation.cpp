@@ -167,6 +167,9 @@ void Simulation::initialize() {
   bonds.finalize(n);
   mobile_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) mobile_[i] = (!particles.fixed[i] && particles.body[i] < 0) ? 1 : 0;
+  melt_temperature_.clear();
+  for (const Material& m : materials)
+    melt_temperature_.push_back(params.melt_failure ? m.melt_temperature : std::numeric_limits<double>::infinity());
   scratch.resize_particles(n);
   scratch.resize_bars(bonds.bars());
   for (std::size_t i = 0; i < n; ++i) {
@@ -303,23 +306,37 @@ void Simulation::update_damage() {
   auto& p = particles;
   const std::size_t n = p.size();
   const double dt = c_.dt;
-#pragma omp parallel for schedule(static)
+  const RateDependentFailureStrain failure = params.failure;  // (local copies: loads through a
+  const DamageEvolution damage = params.damage;               // reference do not vectorise)
+  const std::uint8_t fabric = static_cast<std::uint8_t>(ParticleKind::fabric);
+  const std::uint8_t* __restrict kind = p.kind.data();
+  const std::int32_t* __restrict material = p.material.data();
+  const double* __restrict eps_now = p.avg_strain.data();
+  const double* __restrict temperature = p.temperature.data();
+  const double* __restrict melt = melt_temperature_.data();
+  double* __restrict eps_prev = p.avg_strain_prev.data();
+  double* __restrict eps_f = p.failure_strain.data();
+  double* __restrict dmg = p.damage.data();
+  double* __restrict increment = scratch.damage_increment.data();
+  std::uint8_t* __restrict failing = p.failing.data();
+  // Branch-free, so it vectorises: every value is computed and a particle that is not fabric
+  // keeps its own.
+#pragma omp parallel for simd simdlen(8) schedule(static) firstprivate(failure, damage)
   for (std::size_t i = 0; i < n; ++i) {
-    scratch.damage_increment[i] = 0;
-    if (p.kind[i] != static_cast<std::uint8_t>(ParticleKind::fabric)) continue;
-    const double eps = p.avg_strain[i];
-    const double rate = (eps - p.avg_strain_prev[i]) / dt;
-    p.avg_strain_prev[i] = eps;
-    p.failure_strain[i] = params.failure.advance(p.failure_strain[i], rate, dt);  // eq 4.55
-    if (!p.failing[i]) {
-      if (eps > p.failure_strain[i]) p.failing[i] = 1;                                         // eq 4.41
-      if (params.melt_failure && p.temperature[i] >= materials[p.material[i]].melt_temperature) p.failing[i] = 1;
-    }
-    if (p.failing[i] && p.damage[i] < 1.0) {
-      const double d = params.damage.advance(p.damage[i]);
-      scratch.damage_increment[i] = d - p.damage[i];
-      p.damage[i] = d;
-    }
+    const bool is_fabric = kind[i] == fabric;
+    const double eps = eps_now[i];
+    const double rate = (eps - eps_prev[i]) / dt;
+    eps_prev[i] = is_fabric ? eps : eps_prev[i];
+    const double ef = failure.advance(eps_f[i], rate, dt);  // eq 4.55
+    eps_f[i] = is_fabric ? ef : eps_f[i];
+    // eq 4.41, or the melt/char temperature (melt: +inf where melt failure is off)
+    // (bitwise, not short-circuit, operators: no branch)
+    const bool fails = (failing[i] != 0) | (is_fabric & ((eps > ef) | (temperature[i] >= melt[material[i]])));
+    failing[i] = fails ? 1 : 0;
+    const bool grows = is_fabric & fails & (dmg[i] < 1.0);
+    const double d = damage.advance(dmg[i]);  // eq 4.43
+    increment[i] = grows ? d - dmg[i] : 0.0;
+    dmg[i] = grows ? d : dmg[i];
   }
 }
 
