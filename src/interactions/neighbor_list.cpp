@@ -215,17 +215,23 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         std::size_t cnt = 0;
         for (int q = 0; q < ncol; ++q)
           cnt = within_cut(sx_.data(), sy_.data(), sz, sr_.data(), k0[q], k1[q], xf, yf, zf, rf, out, cnt);
-        // the rare exclusions on the few that pass
+        // The exclusions on the few that pass (itself, two fixed particles, two of one rigid
+        // body, a bonded pair), without a branch: each is written, and kept only if none
+        // applies. A particle's bonded partners (two to four along a yarn) are held in registers.
         const bool fi = p.fixed[i] != 0;
         const std::int32_t bodyi = p.body[i];
+        const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
+        std::int32_t partner[kHeldPartners];
+        for (int k = 0; k < kHeldPartners; ++k) partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
         std::size_t kept = 0;
         for (std::size_t q = 0; q < cnt; ++q) {
           const std::int32_t j = cell_items_[out[q]];
-          if (j == static_cast<std::int32_t>(i)) continue;
-          if (fi && p.fixed[j]) continue;
-          if (bodyi >= 0 && bodyi == p.body[j]) continue;
-          if (bonds.bonded(static_cast<std::int32_t>(i), j)) continue;
-          out[kept++] = j;
+          bool excluded = (j == static_cast<std::int32_t>(i)) | (fi & (p.fixed[j] != 0)) |
+                          ((bodyi >= 0) & (bodyi == p.body[j]));
+          for (int k = 0; k < kHeldPartners; ++k) excluded |= j == partner[k];
+          if (nh > kHeldPartners) excluded |= bonds.bonded(static_cast<std::int32_t>(i), j);  // (not seen in a weave)
+          out[kept] = j;
+          kept += excluded ? 0 : 1;
         }
         // Sorted rows: the pair order, and hence every floating-point sum, is independent of
         // the cell traversal order.
