@@ -125,3 +125,19 @@ TEST(Melt, HeatedParticleFails) {
   for (int k = 0; k < 3; ++k) cold.step();
   EXPECT_EQ(cold.particles.damage[0], 0.0);
 }
+
+// The melt criterion reads the parameters and materials of the step, not those at start-up:
+// switched off after initialisation, the same hot particle does not fail; a material whose melt
+// temperature is raised above it does not either.
+TEST(Melt, FollowsParametersChangedAfterStartUp) {
+  for (int variant = 0; variant < 2; ++variant) {
+    Simulation sim = strained_pair(0.0, 3);
+    if (variant == 0) sim.params.melt_failure = false;
+    else sim.materials[0].melt_temperature = 800;
+    const double cv = sim.materials[0].specific_heat;
+    sim.particles.heat[0] = sim.particles.internal_energy[0] = 6.4e-6 * cv * 410;  // 703 K
+    sim.particles.temperature[0] = 703;
+    for (int k = 0; k < 3; ++k) sim.step();
+    EXPECT_EQ(sim.particles.damage[0], 0.0) << variant;
+  }
+}

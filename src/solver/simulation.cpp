@@ -167,9 +167,6 @@ void Simulation::initialize() {
   bonds.finalize(n);
   mobile_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) mobile_[i] = (!particles.fixed[i] && particles.body[i] < 0) ? 1 : 0;
-  melt_temperature_.clear();
-  for (const Material& m : materials)
-    melt_temperature_.push_back(params.melt_failure ? m.melt_temperature : std::numeric_limits<double>::infinity());
   scratch.resize_particles(n);
   scratch.resize_bars(bonds.bars());
   for (std::size_t i = 0; i < n; ++i) {
@@ -306,6 +303,11 @@ void Simulation::update_damage() {
   auto& p = particles;
   const std::size_t n = p.size();
   const double dt = c_.dt;
+  // Each material's melt/char temperature, +inf where melt failure is off, from the current
+  // materials and parameters (both may be changed between steps; no allocation once sized).
+  melt_temperature_.resize(materials.size());
+  for (std::size_t k = 0; k < materials.size(); ++k)
+    melt_temperature_[k] = params.melt_failure ? materials[k].melt_temperature : std::numeric_limits<double>::infinity();
   const RateDependentFailureStrain failure = params.failure;  // (local copies: loads through a
   const DamageEvolution damage = params.damage;               // reference do not vectorise)
   const std::uint8_t fabric = static_cast<std::uint8_t>(ParticleKind::fabric);

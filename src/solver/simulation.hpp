@@ -151,7 +151,7 @@ class Simulation {
   SimulationCounters c_;
   PhaseTimes times_;
   std::vector<std::uint8_t> mobile_;
-  std::vector<double> melt_temperature_;  // per material: failure at it (+inf: melt failure off)
+  std::vector<double> melt_temperature_;  // per material, set by update_damage (+inf: melt failure off)
   std::vector<std::uint8_t> leading_;  // projectile particles on the leading quarter
   bool state_finite_ = true;
   double translational_kinetic_ = 0;  // integrated by the particle loops (not fixed, not in a body)
