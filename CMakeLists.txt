@@ -71,6 +71,7 @@ if(WEFT_BUILD_TESTS)
   add_test(NAME bad_input_corpus COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/bad_inputs.sh $<TARGET_FILE:weft>)
   add_test(NAME kill_and_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:weft>)
   add_test(NAME resume_extend COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/resume_extend.sh $<TARGET_FILE:weft>)
+  add_test(NAME bench_checkpoint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/bench_checkpoint.sh $<TARGET_FILE:weft>)
 endif()
 
 if(WEFT_FUZZ)

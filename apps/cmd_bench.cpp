@@ -64,11 +64,73 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
     for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
   return 0;
 }
+
+// Real steps of a real run: `steps` steps from RUN_DIR/checkpoint.bin after 5 untimed ones (the
+// restored arrays' first touch, the neighbour list rebuilt by the restore), `repeat` times, each
+// from a fresh restore, so that every repeat times the same steps. Reports the fastest repeat
+// (the machine's noise only ever adds time) and all of them.
+int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int repeat, bool as_json) {
+  constexpr int warm_up = 5;
+  json runs = json::array();
+  json best;
+  double best_ns = 0;
+  for (int k = 0; k < repeat; ++k) {
+    CheckpointedSimulation c = load_checkpoint(run_dir, threads);
+    Simulation& sim = *c.simulation;
+    const double t_start = sim.time();
+    for (int i = 0; i < warm_up; ++i) sim.step();
+    sim.reset_phase_times();
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < steps; ++i) sim.step();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
+    runs.push_back(ns);
+    if (k == 0 || ns < best_ns) {
+      best_ns = ns;
+      const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
+                                               sim.bonds.bytes());
+      best = {{"workload", fmt::format("checkpoint of {} ({}), steps from t = {:.4g} us", c.scenario.name, run_dir,
+                                       t_start)},
+              {"ns_per_particle_step", ns},
+              {"particles", sim.particles.size()},
+              {"steps", steps},
+              {"threads", c.threads},
+              {"wall_seconds", wall},
+              {"start_time_us", t_start},
+              {"neighbor_list_builds", sim.neighbors.builds()},
+              {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / sim.particles.size()},
+              {"overlapping_pairs_per_particle",
+               static_cast<double>(2 * sim.scratch.touching_pairs()) / sim.particles.size()},
+              {"longest_row", sim.neighbors.longest_row()},
+              {"bytes_per_particle", bytes / sim.particles.size()},
+              {"phase_ns_per_particle_step", phase_profile(sim, steps)}};
+    }
+  }
+  best["repeats_ns_per_particle_step"] = runs;
+  if (as_json) {
+    std::cout << best.dump(2) << "\n";
+    return 0;
+  }
+  fmt::print("bench: {}\n  {} particles x {} steps on {} threads: {:.1f} ns per particle-step (fastest of {}:",
+             best["workload"].get<std::string>(), best["particles"].get<std::size_t>(), steps,
+             best["threads"].get<int>(), best_ns, repeat);
+  for (const auto& r : runs) fmt::print(" {:.1f}", r.get<double>());
+  fmt::print(")\n");
+  const json& phases = best["phase_ns_per_particle_step"];
+  for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
+  return 0;
+}
 }  // namespace
 
 Registered register_bench(CLI::App& app) {
   auto* c = app.add_subcommand("bench", "time the fixed benchmark workload");
-  struct Opts { int threads = 0, steps = 300; double skin = 0, skin_steps = -1, size = 2.5; int layers = 1; bool json = false; };
+  struct Opts {
+    int threads = 0, steps = 300;
+    double skin = 0, skin_steps = -1, size = 2.5;
+    int layers = 1, repeat = 1;
+    bool json = false;
+    std::string checkpoint;
+  };
   auto o = std::make_shared<Opts>();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)");
   c->add_option("--steps", o->steps, "timed steps")->check(CLI::Range(1, 1000000));
@@ -77,7 +139,17 @@ Registered register_bench(CLI::App& app) {
   c->add_option("--layers", o->layers, "fabric layers (default 1)")->check(CLI::Range(1, 64));
   c->add_option("--size-cm", o->size, "side of the square patch (default 2.5)")->check(CLI::Range(1.0, 30.0));
   c->add_flag("--json", o->json, "JSON output");
-  return {c, [=] { return cmd_bench(o->threads, o->steps, o->skin, o->skin_steps, o->layers, o->size, o->json); }};
+  auto* ck = c->add_option("--checkpoint", o->checkpoint,
+                           "instead of the fixed workload, time real steps from RUN_DIR/checkpoint.bin "
+                           "(threads default to the checkpointed run's)");
+  auto* rep = c->add_option("--repeat", o->repeat, "with --checkpoint: time the same steps this many times, report the fastest")
+                  ->check(CLI::Range(1, 100));
+  rep->needs(ck);
+  for (const char* fixed_only : {"--skin-cm", "--skin-speed-steps", "--layers", "--size-cm"}) ck->excludes(fixed_only);
+  return {c, [=] {
+            if (!o->checkpoint.empty()) return cmd_bench_checkpoint(o->checkpoint, o->threads, o->steps, o->repeat, o->json);
+            return cmd_bench(o->threads, o->steps, o->skin, o->skin_steps, o->layers, o->size, o->json);
+          }};
 }
 
 }  // namespace weft::cli

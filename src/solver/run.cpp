@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "core/units.hpp"
@@ -321,7 +322,11 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
   return drive(s, opt, sim, st, false);
 }
 
-nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt) {
+namespace {
+// Reads RUN_DIR/checkpoint.bin: the scenario, the driver's state and the simulation, built with
+// opt.threads (0 = the checkpoint's) and opt.end_time_us (0 = the checkpoint's end time).
+std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const RunOptions& opt, Scenario& s,
+                                            RunState& st) {
   const std::string path = run_dir + "/checkpoint.bin";
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: no checkpoint to resume (run with output.checkpoint_interval_us > 0)", path));
@@ -332,9 +337,8 @@ nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt) {
   if (std::string(magic.data(), 8) != std::string(checkpoint_magic, 8)) r.fail("wrong file signature");
   const std::string toml = r.get_str();
   const std::string source = r.get_str();
-  Scenario s = Scenario::from_string(toml, path);
+  s = Scenario::from_string(toml, path);
   s.source = source;
-  RunState st;
   st.history = r.get_str();
   st.e0 = r.get<EnergyLedger>();
   for (double* v : {&st.E0, &st.v_impact, &st.next_history, &st.next_checkpoint, &st.clear_since, &st.max_energy_error,
@@ -353,18 +357,37 @@ nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt) {
     s.run.end_time_us = opt.end_time_us;
   }
   omp_set_num_threads(st.threads);
-  Simulation sim(s);
-  sim.restore_counters(r.get<SimulationCounters>());
-  const std::size_t n = sim.particles.size();
-  sim.particles.for_each_field([&](auto& v) { r.get_vec(v, n); });
-  r.get_vec(sim.bonds.damage, sim.bonds.bars());
-  if (r.get<std::uint64_t>() != sim.bodies.size()) r.fail("rigid body count does not match the scenario");
-  for (auto& b : sim.bodies) {
+  auto sim = std::make_unique<Simulation>(s);
+  sim->restore_counters(r.get<SimulationCounters>());
+  const std::size_t n = sim->particles.size();
+  sim->particles.for_each_field([&](auto& v) { r.get_vec(v, n); });
+  r.get_vec(sim->bonds.damage, sim->bonds.bars());
+  if (r.get<std::uint64_t>() != sim->bodies.size()) r.fail("rigid body count does not match the scenario");
+  for (auto& b : sim->bodies) {
     for (Vec3* v : {&b.position, &b.velocity, &b.angular_momentum, &b.force, &b.torque}) *v = r.get<Vec3>();
     b.orientation = r.get<Quat>();
   }
   if (!r.at_end()) r.fail("trailing data");
-  sim.after_restore();
+  sim->after_restore();
+  return sim;
+}
+}  // namespace
+
+CheckpointedSimulation load_checkpoint(const std::string& run_dir, int threads) {
+  RunOptions opt;
+  opt.threads = threads;
+  RunState st;
+  CheckpointedSimulation c;
+  c.simulation = read_checkpoint(run_dir, opt, c.scenario, st);
+  c.threads = st.threads;
+  return c;
+}
+
+nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt) {
+  Scenario s;
+  RunState st;
+  const auto sim_ptr = read_checkpoint(run_dir, opt, s, st);
+  Simulation& sim = *sim_ptr;
   if (!opt.quiet) fmt::print(stderr, "weft: resuming {} at t = {:.3f} us (step {})\n", s.name, sim.time(), sim.steps());
   RunOptions o = opt;
   o.out_dir = run_dir;

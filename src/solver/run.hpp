@@ -3,6 +3,7 @@
 // on stderr, checkpoints, and the outputs of interface.md (summary.json, history.csv, resolved
 // scenario).
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -32,6 +33,16 @@ nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt);
 // the checkpoint records it). With opt.end_time_us the run goes on to that later end time (an
 // undecided run extended); the checkpoint and scenario.resolved.toml then record the new one.
 nlohmann::json resume_run(const std::string& run_dir, const RunOptions& opt);
+
+// The simulation of RUN_DIR/checkpoint.bin alone, restored as resume_run restores it but without
+// the driver's state: for timing real steps of a real run (`weft bench --checkpoint`). Built with
+// `threads` (0 = the checkpointed run's); `threads` holds the count used.
+struct CheckpointedSimulation {
+  Scenario scenario;
+  std::unique_ptr<Simulation> simulation;
+  int threads = 1;
+};
+CheckpointedSimulation load_checkpoint(const std::string& run_dir, int threads);
 
 // The wall time of each part of the time step (PhaseTimes) in ns per particle-step, over the
 // `steps` steps whose times sim.phase_times() holds: `phase_ns_per_particle_step` of summary.json

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# `weft bench --checkpoint RUN_DIR` times real steps of a real run: it restores the checkpoint
+# (the run's particles, from the checkpoint's time) and reports every repeat; bad use is refused
+# with exit code 2.
+set -u
+weft="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/resume_common.sh"
+checkpointed_patch bench_test 3 1 > "$tmp/run.toml"
+"$weft" run "$tmp/run.toml" --out "$tmp/run" --quiet >/dev/null || { echo "FAIL: run"; exit 1; }
+"$weft" bench --checkpoint "$tmp/run" --steps 4 --repeat 2 --json > "$tmp/bench.json" || { echo "FAIL: bench"; exit 1; }
+python3 - "$tmp/run/summary.json" "$tmp/bench.json" <<'PY' || exit 1
+import json, sys
+run, b = (json.load(open(p)) for p in sys.argv[1:3])
+def check(ok, what):
+    if not ok:
+        print("FAIL:", what, json.dumps(b, indent=1)); sys.exit(1)
+check(b["particles"] == run["particles"], "the run's particles")
+# the last checkpoint of a 3 us run with one every 1 us: t = 3 (within a step)
+check(abs(b["start_time_us"] - 3.0) <= run["time_step_us"] * 1.01, "steps from the checkpoint's time")
+check(b["steps"] == 4 and b["threads"] == 1, "steps, and the checkpointed run's thread count")
+reps = b["repeats_ns_per_particle_step"]
+check(len(reps) == 2 and all(r > 0 for r in reps), "two timed repeats")
+check(b["ns_per_particle_step"] == min(reps), "the fastest repeat reported")
+check(sum(b["phase_ns_per_particle_step"].values()) > 0, "phase times")
+print("ok: bench from a checkpoint,", b["ns_per_particle_step"], "ns per particle-step")
+PY
+expect2() {  # expect2 WHAT ARGS...: exit code 2 with a message on stderr
+  what="$1"; shift
+  "$weft" bench "$@" >/dev/null 2>"$tmp/err"; rc=$?
+  [ $rc -eq 2 ] && [ -s "$tmp/err" ] || { echo "FAIL: $what gave exit code $rc: $(cat "$tmp/err")"; exit 1; }
+}
+expect2 "a folder without a checkpoint" --checkpoint "$tmp"
+expect2 "--repeat without --checkpoint" --repeat 2
+expect2 "--layers with --checkpoint" --checkpoint "$tmp/run" --layers 2
+echo "ok: bad uses refused"
