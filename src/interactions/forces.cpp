@@ -184,30 +184,30 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
                       const std::vector<Material>* materials) {
   if (nl.rows() != p.size()) throw std::logic_error("contact pass: the neighbour list is not built for these particles");
   const int nthreads = omp_get_max_threads();
-  if (static_cast<int>(s.arenas.size()) < nthreads) s.arenas.resize(nthreads);
+  const int nshares = ForceScratch::pair_shares(nthreads);
+  if (static_cast<int>(s.arenas.size()) < nshares) s.arenas.resize(nshares);
   if (static_cast<int>(s.stages.size()) < nthreads) s.stages.resize(nthreads);
-  if (nthreads > (1 << (32 - ForceScratch::kArenaBits)) - 1)
-    throw std::runtime_error("contact records: more threads than the record index can name");
-  s.arena_used.assign(s.arenas.size(), 0);  // (no allocation once sized)
+  s.arena_used.assign(nshares, 0);  // (no allocation once sized)
   // The gather reads a record for every slot, a real one or this empty one (no branch).
   static const ForceScratch::PairRecord no_pair{};
   bool full = false;
 #pragma omp parallel reduction(|| : full)
   {
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    std::vector<ForceScratch::PairRecord>& arena = s.arenas[t];
-    ForceScratch::OverlapStage& st = s.stages[t];
-    std::uint32_t used = 0;
-    const std::uint32_t tag = static_cast<std::uint32_t>(t) << ForceScratch::kArenaBits;
-    // Each pair once, from its lower particle's row; both of its slots name the record. Each
-    // thread takes a contiguous share of the rows, balanced by their listed entries
-    // (NeighborList::share), the same share in every pass: its records sit in its arena in
-    // particle order, and the later passes find them, and its particles, in its cache.
-    const auto [i0, i1] = nl.share(t, nt);
-    // No record yet for any slot of the share's rows; a touching pair then names its record in
-    // both of its slots (the mirror may be in another thread's rows, hence the barrier).
-    std::fill(s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i0, 0)),
-              s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i1, 0)), ForceScratch::kNoRecord);
+    ForceScratch::OverlapStage& st = s.stages[omp_get_thread_num()];
+    // Each pair once, from its lower particle's row; both of its slots name the record. The rows
+    // are cut into nshares contiguous shares, balanced by their listed entries
+    // (NeighborList::share), more shares than threads, dealt out as the threads come free: the
+    // VM's two vCPUs differ in memory speed, and a thread per share waited for the slower one
+    // (ForceScratch::pair_shares). A share's records sit in its arena in particle order, and
+    // the later passes take the same shares, arena by arena.
+    // No record yet for any slot; a touching pair then names its record in both of its slots
+    // (the mirror may be in another share's rows, hence the barrier at the end of this loop).
+#pragma omp for schedule(static)
+    for (int sh = 0; sh < nshares; ++sh) {
+      const auto [i0, i1] = nl.share(sh, nshares);
+      std::fill(s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i0, 0)),
+                s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i1, 0)), ForceScratch::kNoRecord);
+    }
     // Each particle's volume from all of its pairs (both halves of its row), and its row packed
     // to the records it touches, for the gathers of the later passes.
     auto gather = [&](std::size_t i) {
@@ -232,99 +232,106 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       if (materials && (p.vol[i] != p.vol_prev[i] || !s.eos_current[i]))
         compression_update(p, i, (*materials)[p.material[i]].eos, s);
     };
-    // A particle whose pairs all have their lower particle in this share has all its records
-    // once its own row is done: it is gathered right after its block of rows, while the block's
-    // records are in cache. The few whose lowest partner is in an earlier share wait for the
-    // barrier (rows are sorted, so row(i)[0] is the lowest partner).
-    auto ready = [&](std::size_t i) { return nl.count(i) == 0 || static_cast<std::size_t>(nl.row(i)[0]) >= i0; };
     constexpr std::size_t kBlock = 256;
     constexpr std::size_t kOverlapLanes = 8;
     const std::int32_t* up_i = nl.upper_i();
     const std::int32_t* up_j = nl.upper_j();
     const std::uint32_t* up_slot = nl.upper_slot();
-#pragma omp barrier
-    for (std::size_t b0 = i0; b0 < i1; b0 += kBlock) {
-      const std::size_t b1 = std::min(i1, b0 + kBlock);
-      const std::size_t u0 = nl.upper_begin(b0), u1 = nl.upper_begin(b1);
-      if (st.size() < u1 - u0 + kOverlapLanes) st.resize(u1 - u0 + (u1 - u0) / 2 + 256);
-      // 1. The block's pairs within reach (the sum of the two largest semi-axes), without a
-      //    branch: each is written, and counted only if it passes.
-      std::uint32_t* cand = st.pair.data();
-      std::size_t nc = 0;
-      for (std::size_t u = u0; u < u1; ++u) {
-        const std::int32_t i = up_i[u], j = up_j[u];
-        const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
-        const double dist2 = dx * dx + dy * dy + dz * dz;
-        const double reach = s.reach[i] + s.reach[j];
-        cand[nc] = static_cast<std::uint32_t>(u);
-        st.dx[nc] = dx; st.dy[nc] = dy; st.dz[nc] = dz;
-        nc += (dist2 < reach * reach) & (dist2 > 0) ? 1 : 0;
+    // A particle whose pairs all have their lower particle in its share has all its records once
+    // its own row is done: it is gathered right after its block of rows, while the block's
+    // records are in cache. The few whose lowest partner is in an earlier share wait for the
+    // barrier (rows are sorted, so row(i)[0] is the lowest partner).
+    auto ready = [&](std::size_t i, std::size_t i0) {
+      return nl.count(i) == 0 || static_cast<std::size_t>(nl.row(i)[0]) >= i0;
+    };
+#pragma omp for schedule(dynamic, 1)
+    for (int sh = 0; sh < nshares; ++sh) {
+      const auto [i0, i1] = nl.share(sh, nshares);
+      std::vector<ForceScratch::PairRecord>& arena = s.arenas[sh];
+      std::uint32_t used = 0;
+      const std::uint32_t tag = static_cast<std::uint32_t>(sh) << ForceScratch::kArenaBits;
+      for (std::size_t b0 = i0; b0 < i1; b0 += kBlock) {
+        const std::size_t b1 = std::min(i1, b0 + kBlock);
+        const std::size_t u0 = nl.upper_begin(b0), u1 = nl.upper_begin(b1);
+        if (st.size() < u1 - u0 + kOverlapLanes) st.resize(u1 - u0 + (u1 - u0) / 2 + 256);
+        // 1. The block's pairs within reach (the sum of the two largest semi-axes), without a
+        //    branch: each is written, and counted only if it passes.
+        std::uint32_t* cand = st.pair.data();
+        std::size_t nc = 0;
+        for (std::size_t u = u0; u < u1; ++u) {
+          const std::int32_t i = up_i[u], j = up_j[u];
+          const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+          const double dist2 = dx * dx + dy * dy + dz * dz;
+          const double reach = s.reach[i] + s.reach[j];
+          cand[nc] = static_cast<std::uint32_t>(u);
+          st.dx[nc] = dx; st.dy[nc] = dy; st.dz[nc] = dz;
+          nc += (dist2 < reach * reach) & (dist2 > 0) ? 1 : 0;
+        }
+        // 2. The rest of their inputs, staged.
+        for (std::size_t c = 0; c < nc; ++c) {
+          const std::int32_t i = up_i[cand[c]], j = up_j[cand[c]];
+          st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
+          st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
+          st.ia[c] = s.inv_a2[i]; st.ib[c] = s.inv_b2[i]; st.ic[c] = s.inv_c2[i];
+          st.ja[c] = s.inv_a2[j]; st.jb[c] = s.inv_b2[j]; st.jc[c] = s.inv_c2[j];
+        }
+        // 3. Their overlaps, one vectorised loop: the directional radii along the line of centres,
+        //    their gradients, the lens and its gradients (ellipsoid_overlap.hpp). Padded to whole
+        //    vectors with copies of the first pair, so every pair takes the vector path: a pair's
+        //    rounding must not depend on where it falls in the block (a resumed run, whose list
+        //    holds other non-touching pairs, would round differently).
+        const std::size_t padded = (nc + kOverlapLanes - 1) / kOverlapLanes * kOverlapLanes;
+        for (std::size_t c = nc; c < padded; ++c) st.copy(0, c);
+        overlap_block(st, padded);
+        // 4. A record for each pair that overlaps, named in both of its slots.
+        for (std::size_t c = 0; c < nc; ++c) {
+          if (!(st.ov[c] > 0)) continue;
+          if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
+          // grows rarely (kept between steps)
+          if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 256, 1u << ForceScratch::kArenaBits));
+          const std::uint32_t u = cand[c];
+          const std::size_t slot = up_slot[u];
+          s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
+          ForceScratch::PairRecord& ps = arena[used++];
+          ps.i = up_i[u];
+          ps.j = up_j[u];
+          ps.ov = st.ov[c];
+          ps.area = st.area[c];
+          ps.reff = st.reff[c];
+          ps.gx = st.gx[c]; ps.gy = st.gy[c]; ps.gz = st.gz[c];
+          ps.ttix = st.tix[c]; ps.ttiy = st.tiy[c]; ps.ttiz = st.tiz[c];
+          ps.ttjx = st.tjx[c]; ps.ttjy = st.tjy[c]; ps.ttjz = st.tjz[c];
+          ps.rdi = static_cast<float>(st.rdi[c]);
+          ps.rdj = static_cast<float>(st.rdj[c]);
+          ps.frx = ps.fry = ps.frz = 0;
+        }
+        for (std::size_t i = b0; i < b1; ++i)
+          if (ready(i, i0)) gather(i);
       }
-      // 2. The rest of their inputs, staged.
-      for (std::size_t c = 0; c < nc; ++c) {
-        const std::int32_t i = up_i[cand[c]], j = up_j[cand[c]];
-        st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
-        st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
-        st.ia[c] = s.inv_a2[i]; st.ib[c] = s.inv_b2[i]; st.ic[c] = s.inv_c2[i];
-        st.ja[c] = s.inv_a2[j]; st.jb[c] = s.inv_b2[j]; st.jc[c] = s.inv_c2[j];
-      }
-      // 3. Their overlaps, one vectorised loop: the directional radii along the line of centres,
-      //    their gradients, the lens and its gradients (ellipsoid_overlap.hpp). Padded to whole
-      //    vectors with copies of the first pair, so every pair takes the vector path: a pair's
-      //    rounding must not depend on where it falls in the block (a resumed run, whose list
-      //    holds other non-touching pairs, would round differently).
-      const std::size_t padded = (nc + kOverlapLanes - 1) / kOverlapLanes * kOverlapLanes;
-      for (std::size_t c = nc; c < padded; ++c) st.copy(0, c);
-      overlap_block(st, padded);
-      // 4. A record for each pair that overlaps, named in both of its slots.
-      for (std::size_t c = 0; c < nc; ++c) {
-        if (!(st.ov[c] > 0)) continue;
-        if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
-        // grows rarely (kept between steps)
-        if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 4096, 1u << ForceScratch::kArenaBits));
-        const std::uint32_t u = cand[c];
-        const std::size_t slot = up_slot[u];
-        s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
-        ForceScratch::PairRecord& ps = arena[used++];
-        ps.i = up_i[u];
-        ps.j = up_j[u];
-        ps.ov = st.ov[c];
-        ps.area = st.area[c];
-        ps.reff = st.reff[c];
-        ps.gx = st.gx[c]; ps.gy = st.gy[c]; ps.gz = st.gz[c];
-        ps.ttix = st.tix[c]; ps.ttiy = st.tiy[c]; ps.ttiz = st.tiz[c];
-        ps.ttjx = st.tjx[c]; ps.ttjy = st.tjy[c]; ps.ttjz = st.tjz[c];
-        ps.rdi = static_cast<float>(st.rdi[c]);
-        ps.rdj = static_cast<float>(st.rdj[c]);
-        ps.frx = ps.fry = ps.frz = 0;
-      }
-      for (std::size_t i = b0; i < b1; ++i)
-        if (ready(i)) gather(i);
+      s.arena_used[sh] = used;
+    }  // (the loop's barrier: every record exists)
+#pragma omp for schedule(dynamic, 1)
+    for (int sh = 0; sh < nshares; ++sh) {
+      const auto [i0, i1] = nl.share(sh, nshares);
+      for (std::size_t i = i0; i < i1; ++i)
+        if (!ready(i, i0)) gather(i);
     }
-    s.arena_used[t] = used;
-#pragma omp barrier
-    for (std::size_t i = i0; i < i1; ++i)
-      if (!ready(i)) gather(i);
   }
-  if (full) throw std::runtime_error("contact records: more touching pairs per thread than the record index can name");
+  if (full) throw std::runtime_error("contact records: more touching pairs in one share of the rows than the record index can name");
 }
 
 namespace {
-// Runs body(record) over every record in use, each arena by the thread that filled it (when
-// the thread count is that of compute_overlaps), so a thread works on the records, and the
-// particles, that it has in its cache. (Dealing the records out in chunks of 64 instead, for
-// balance, was measured slower: contact pass 14.6 -> 17.7 ns on `weft bench --size-cm 7`.)
+// Runs body(record) over every record in use, arena by arena (one share of compute_overlaps's
+// rows each), dealt out to the threads as they come free. (Dealing the records out in chunks
+// of 64 instead was measured slower: contact pass 14.6 -> 17.7 ns on `weft bench --size-cm 7`.)
 template <class Body>
 inline void for_each_pair(ForceScratch& s, Body&& body) {
   const int narenas = static_cast<int>(s.arena_used.size());
-#pragma omp parallel
-  {
-    const int th = omp_get_thread_num(), nt = omp_get_num_threads();
-    for (int a = th; a < narenas; a += nt) {
-      ForceScratch::PairRecord* rec = s.arenas[a].data();
-      const std::uint32_t used = s.arena_used[a];
-      for (std::uint32_t r = 0; r < used; ++r) body(rec[r]);
-    }
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int a = 0; a < narenas; ++a) {
+    ForceScratch::PairRecord* rec = s.arenas[a].data();
+    const std::uint32_t used = s.arena_used[a];
+    for (std::uint32_t r = 0; r < used; ++r) body(rec[r]);
   }
 }
 }  // namespace
@@ -515,10 +522,10 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   const int narenas = static_cast<int>(s.arena_used.size());
 #pragma omp parallel
   {
-    const int th = omp_get_thread_num(), nt = omp_get_num_threads();
-    Stage& st = s.contact_stages[th];
+    Stage& st = s.contact_stages[omp_get_thread_num()];
     if (st.gx.size() < Stage::kBlock + kLanes) st.resize(Stage::kBlock + kLanes);  // once
-    for (int a = th; a < narenas; a += nt) {
+#pragma omp for schedule(dynamic, 1)
+    for (int a = 0; a < narenas; ++a) {
       ForceScratch::PairRecord* recs = s.arenas[a].data();
       const std::uint32_t used = s.arena_used[a];
       for (std::uint32_t r0 = 0; r0 < used; r0 += Stage::kBlock) {
@@ -583,9 +590,9 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   }
   // Each free particle gathers its pairs: the heat all to it when its partner is fixed, half
   // otherwise; conduction only between free particles.
-#pragma omp parallel
-  {
-    const auto [g0, g1] = nl.share(omp_get_thread_num(), omp_get_num_threads());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int sh = 0; sh < narenas; ++sh) {
+    const auto [g0, g1] = nl.share(sh, narenas);
     for (std::size_t i = g0; i < g1; ++i) {
       s.heat_viscous[i] = s.heat_conduction[i] = 0;
       if (p.fixed[i] || s.pair_count[i] == 0) continue;  // (most of the fabric: no contact to add)

@@ -1,6 +1,7 @@
 #pragma once
 // The loops that apply the material laws over bars and contacts. Each loop runs over particles
 // (OpenMP), reads its neighbours and writes only its own particle's entries.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -41,7 +42,7 @@ struct ForceScratch {
   // (i < j in the record) and read by both particles: the pair loops evaluate each pair once, over
   // the records, and each particle gathers its share (the partner's share of a force is exactly
   // its negative). Only about a third of the listed pairs touch, so the records live in per-thread
-  // arenas (each thread appends those of its share of the rows, NeighborList::share).
+  // arenas (one per share of the rows, NeighborList::share, filled by whichever thread takes it).
   struct PairRecord {
     std::int32_t i, j;        // the pair, i < j
     // pass 1 (compute_overlaps): the overlap and its gradients
@@ -69,7 +70,13 @@ struct ForceScratch {
     std::int32_t partner(std::int32_t self) const { return static_cast<std::int32_t>(std::int64_t{i} + j - self); }
   };
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
-  static constexpr int kArenaBits = 24;  // record index within its thread's arena
+  static constexpr int kArenaBits = 24;  // record index within its share's arena
+  // The contact passes cut the rows into this many shares for nthreads threads, one arena each,
+  // dealt out to the threads as they come free (more shares than threads, for balance).
+  static constexpr int kSharesPerThread = 8;
+  static int pair_shares(int nthreads) {
+    return std::min(nthreads * kSharesPerThread, (1 << (32 - kArenaBits)) - 1);
+  }
   std::vector<std::vector<PairRecord>> arenas;
   std::vector<std::uint32_t> arena_used;  // records in use per arena, this step
   // Per slot of the neighbour list: during pass 1, the record of the slot's pair or kNoRecord
