@@ -287,8 +287,12 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         for (std::size_t c = 0; c < nc; ++c) {
           if (!(st.ov[c] > 0)) continue;
           if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
-          // grows rarely (kept between steps)
-          if (used == arena.size()) arena.resize(std::min<std::size_t>(arena.size() + arena.size() / 4 + 256, 1u << ForceScratch::kArenaBits));
+          // grows rarely (kept between steps), by a quarter: reserve first, or resize would double it
+          if (used == arena.size()) {
+            const std::size_t grown = std::min<std::size_t>(arena.size() + arena.size() / 4 + 256, 1u << ForceScratch::kArenaBits);
+            arena.reserve(grown);
+            arena.resize(grown);
+          }
           const std::uint32_t u = cand[c];
           const std::size_t slot = up_slot[u];
           s.slot_record[slot] = s.slot_record[nl.mirror(slot)] = tag | used;
