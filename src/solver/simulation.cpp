@@ -66,9 +66,19 @@ void rotate_free(Quat& q, Vec3& L, const Vec3& invI, double h) {
 
 // omega^2 = 2 k / m of one particle, translational and rotational (Gershgorin bound for a particle
 // and its springs; the larger of the two), for the stable time step.
-inline double stable_omega2(double k, double k_rot, double inv_m, double iix, double iiy, double iiz) {
-  return std::max(2.0 * k * inv_m, 2.0 * k_rot * std::max({iix, iiy, iiz}));
+inline double translational_omega2(double k, double inv_m) { return 2.0 * k * inv_m; }
+inline double rotational_omega2(double k_rot, double iix, double iiy, double iiz) {
+  return 2.0 * k_rot * std::max({iix, iiy, iiz});
 }
+inline double stable_omega2(double k, double k_rot, double inv_m, double iix, double iiy, double iiz) {
+  return std::max(translational_omega2(k, inv_m), rotational_omega2(k_rot, iix, iiy, iiz));
+}
+
+// The integrator's particle loops are each split in two, translation and rotation: a loop
+// that streams more than about a dozen arrays runs far below the memory's speed here (the
+// hardware prefetcher and the L1 cache's ways, with every array at the same offset from a page),
+// and two loops of 11 and 17 arrays took 5 ns per particle-step less than one of all 27 (each
+// kick alike; docs/performance.md, "Loops of fewer arrays"). The split changes no arithmetic.
 
 // ---------------------------------------------------------------------------------------------
 // Set-up from a scenario.
@@ -363,20 +373,27 @@ double Simulation::kick(double h) {
   const double* __restrict stiff = p.stiffness.data(); const double* __restrict rstiff = p.rot_stiffness.data();
   const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
   const double* __restrict iiz = p.inv_iz.data();
-  double ke = 0, wmax2 = 0;
-  // Branch-free so it vectorises: a particle that does not move (fixed, or carried by a rigid
-  // body) kicks by 0 and adds nothing to the sums (its scratch.w* are set elsewhere).
-#pragma omp parallel for simd schedule(static) reduction(+ : ke) reduction(max : wmax2)
+  double ke = 0, wt2 = 0, wr2 = 0;
+  // Branch-free so they vectorise: a particle that does not move (fixed, or carried by a rigid
+  // body) kicks by 0 and adds nothing to the sums (its scratch.w* are set elsewhere). Each loop
+  // takes its part of the stable step's omega^2 (stable_dt) while the particle is at hand.
+  // Translation (10 arrays):
+#pragma omp parallel for simd schedule(static) reduction(+ : ke) reduction(max : wt2)
   for (std::size_t i = 0; i < n; ++i) {
     const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-    // the stable step's omega^2 (stable_dt), while the particle is at hand
-    wmax2 = std::max(wmax2, on * stable_omega2(stiff[i], rstiff[i], inv_m[i], iix[i], iiy[i], iiz[i]));
-    const double hh = h * on;
-    const double a = hh * inv_m[i];
+    wt2 = std::max(wt2, on * translational_omega2(stiff[i], inv_m[i]));
+    const double a = h * on * inv_m[i];
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
     vz[i] += a * fz[i];
     ke += on * m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+  }
+  // Rotation (18 arrays):
+#pragma omp parallel for simd schedule(static) reduction(max : wr2)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double on = static_cast<double>(mobile[i]);
+    wr2 = std::max(wr2, on * rotational_omega2(rstiff[i], iix[i], iiy[i], iiz[i]));
+    const double hh = h * on;
     // world torque -> body frame: tb = q^* t q
     const Quat q{qw[i], qx[i], qy[i], qz[i]};
     const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
@@ -390,6 +407,7 @@ double Simulation::kick(double h) {
     wy[i] += dw.y;
     wz[i] += dw.z;
   }
+  const double wmax2 = std::max(wt2, wr2);
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);
     b.angular_momentum += rotate(b.orientation.conj(), b.torque) * h;
@@ -408,11 +426,11 @@ double Simulation::kick(double h) {
   return wmax2;
 }
 
-// The first half kick and the drift, fused in one pass over the particles (velocity Verlet's
-// v(n+1/2) = v(n) + hk F/m, L(n+1/2) = L(n) + hk R^T tau, then x(n+1) = x(n) + hd v(n+1/2) and the
-// free-rotor update of q with L(n+1/2)). Branch-free so the loop vectorises: a particle that does
-// not move (fixed, or carried by a rigid body) kicks, drifts and turns by 0, which leaves it
-// exactly where it is.
+// The first half kick and the drift, fused in one pass over the particles for translation and
+// one for rotation (velocity Verlet's v(n+1/2) = v(n) + hk F/m, then x(n+1) = x(n) + hd v(n+1/2);
+// L(n+1/2) = L(n) + hk R^T tau, then the free-rotor update of q with L(n+1/2)). Branch-free so
+// the loops vectorise: a particle that does not move (fixed, or carried by a rigid body) kicks,
+// drifts and turns by 0, which leaves it exactly where it is.
 void Simulation::kick_drift(double hk, double hd) {
   auto& p = particles;
   const std::size_t n = p.size();
@@ -429,9 +447,8 @@ void Simulation::kick_drift(double hk, double hd) {
   const std::uint8_t* __restrict mobile = mobile_.data();
   const std::uint8_t* __restrict fixed = p.fixed.data();
   double* __restrict wx = scratch.wx.data(); double* __restrict wy = scratch.wy.data(); double* __restrict wz = scratch.wz.data();
-  double checksum = 0;  // NaN or infinity anywhere in the new positions shows here
-  // With the new orientation at hand, the world angular velocities (body particles get their
-  // body's in compute_forces).
+  double checksum = 0;  // NaN or infinity anywhere in the new positions or momenta shows here
+  // Translation (11 arrays):
 #pragma omp parallel for simd schedule(static) reduction(+ : checksum)
   for (std::size_t i = 0; i < n; ++i) {
     const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
@@ -439,6 +456,17 @@ void Simulation::kick_drift(double hk, double hd) {
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
     vz[i] += a * fz[i];
+    const double hi = hd * on;
+    x[i] += hi * vx[i];
+    y[i] += hi * vy[i];
+    z[i] += hi * vz[i];
+    checksum += x[i] + y[i] + z[i];
+  }
+  // Rotation (17 arrays), and with the new orientation at hand, the world angular velocities
+  // (body particles get their body's in compute_forces):
+#pragma omp parallel for simd schedule(static) reduction(+ : checksum)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double on = static_cast<double>(mobile[i]);
     // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
     const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
     const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
@@ -448,10 +476,7 @@ void Simulation::kick_drift(double hk, double hd) {
     const double hkr = hk * on;
     double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
     const double hi = hd * on;
-    x[i] += hi * vx[i];
-    y[i] += hi * vy[i];
-    z[i] += hi * vz[i];
-    checksum += x[i] + y[i] + z[i] + Lx + Ly + Lz;
+    checksum += Lx + Ly + Lz;
     double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
     rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
     qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
