@@ -283,8 +283,18 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   compute_friction_heat(p, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::friction_heat);
   double hd = 0, hv = 0, hf = 0;
+  // The gather of each particle's friction heat waits on its pair records (the pair, then the
+  // heat, two cache lines); the first record of the particle 16 rows on is fetched ahead. In one
+  // process, alternating per step: heat 12.7-13.9 -> 11.4-12.4 ns per particle-step (the same
+  // fetch in contact pass 2's gather made that pass 1-2 ns slower, and was left out).
+  constexpr std::size_t kAhead = 16;
 #pragma omp parallel for schedule(static) reduction(+ : hd, hv, hf)
   for (std::size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n && scratch.pair_count[i + kAhead] > 0) {
+      const ForceScratch::PairRecord& r = scratch.pair(neighbors, i + kAhead, 0);
+      __builtin_prefetch(&r.i);
+      __builtin_prefetch(&r.friction_heat);
+    }
     const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, i) : 0.0;
     const double q = scratch.heat_damage[i] + scratch.heat_viscous[i] + friction +
                      scratch.heat_conduction[i];  // conducted heat moves between particles (eq 4.47)
