@@ -234,6 +234,7 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     };
     constexpr std::size_t kBlock = 256;
     constexpr std::size_t kOverlapLanes = 8;
+    constexpr std::size_t kCandidateAhead = 64, kStageAhead = 16;  // software prefetch distances
     const std::int32_t* up_i = nl.upper_i();
     const std::int32_t* up_j = nl.upper_j();
     const std::uint32_t* up_slot = nl.upper_slot();
@@ -258,7 +259,17 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         //    branch: each is written, and counted only if it passes.
         std::uint32_t* cand = st.pair.data();
         std::size_t nc = 0;
+        // The upper partner j is anywhere in the list's reach (another yarn, another layer): its
+        // position and reach are fetched kCandidateAhead pairs ahead, and its orientation and
+        // shape kStageAhead candidates ahead in step 2 (in one process, alternating per step:
+        // overlaps 39.1-39.2 -> 37.2-37.6 ns per particle-step for the first, and a further
+        // 37.3-37.6 -> 35.5-36.8 for the second).
         for (std::size_t u = u0; u < u1; ++u) {
+          if (u + kCandidateAhead < u1) {
+            const std::int32_t ja = up_j[u + kCandidateAhead];
+            __builtin_prefetch(&p.x[ja]); __builtin_prefetch(&p.y[ja]); __builtin_prefetch(&p.z[ja]);
+            __builtin_prefetch(&s.reach[ja]);
+          }
           const std::int32_t i = up_i[u], j = up_j[u];
           const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
           const double dist2 = dx * dx + dy * dy + dz * dz;
@@ -269,6 +280,12 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         }
         // 2. The rest of their inputs, staged.
         for (std::size_t c = 0; c < nc; ++c) {
+          if (c + kStageAhead < nc) {
+            const std::int32_t ja = up_j[cand[c + kStageAhead]];
+            __builtin_prefetch(&p.qw[ja]); __builtin_prefetch(&p.qx[ja]); __builtin_prefetch(&p.qy[ja]);
+            __builtin_prefetch(&p.qz[ja]);
+            __builtin_prefetch(&s.inv_a2[ja]); __builtin_prefetch(&s.inv_b2[ja]); __builtin_prefetch(&s.inv_c2[ja]);
+          }
           const std::int32_t i = up_i[cand[c]], j = up_j[cand[c]];
           st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
           st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
@@ -527,6 +544,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
 #pragma omp parallel
   {
     Stage& st = s.contact_stages[omp_get_thread_num()];
+    constexpr std::size_t kStageAhead = 8;  // software prefetch distance, in records
+    const std::array<const double*, 22> j_arrays{
+        p.pressure.data(), s.eos_stiffness.data(), p.x.data(), p.y.data(), p.z.data(), p.vx.data(),
+        p.vy.data(), p.vz.data(), s.wx.data(), s.wy.data(), s.wz.data(), p.qw.data(), p.qx.data(), p.qy.data(),
+        p.qz.data(), s.inv_inertial_mass.data(), s.inv_rot.data(), p.inv_ix.data(), p.inv_iy.data(),
+        p.inv_iz.data(), s.inertial_mass.data(), p.temperature.data()};
     if (st.gx.size() < Stage::kBlock + kLanes) st.resize(Stage::kBlock + kLanes);  // once
 #pragma omp for schedule(dynamic, 1)
     for (int a = 0; a < narenas; ++a) {
@@ -537,6 +560,16 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         ForceScratch::PairRecord* rec = recs + r0;
         // 1. Stage the block's inputs.
         for (std::size_t c = 0; c < n; ++c) {
+          // The records run in the order of their lower particle i, and the hardware follows
+          // it; the upper particle j is anywhere within the list's reach, so its entries are
+          // fetched kStageAhead records ahead (in one process, alternating per step: contacts
+          // 35.1-37.2 -> 32.0-33.1 ns per particle-step; 16 ahead gained less).
+          if (c + kStageAhead < n) {
+            const std::int32_t ja = rec[c + kStageAhead].j;
+            for (const double* a : j_arrays) __builtin_prefetch(a + ja);
+            __builtin_prefetch(&p.material[ja]);
+            __builtin_prefetch(&s.contacts[ja]);
+          }
           const ForceScratch::PairRecord& ps = rec[c];
           const std::int32_t i = ps.i, j = ps.j;
           st.gx[c] = ps.gx; st.gy[c] = ps.gy; st.gz[c] = ps.gz;
