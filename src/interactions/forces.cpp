@@ -677,8 +677,20 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
   if (s.bar_fx.size() != nb) s.resize_bars(nb);
   // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
   // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
+  // The bars run in the order of their first particle i; the second, j, is anywhere in the
+  // particle order (a Morton curve, sort_particles_spatially, not the yarns), so j's entries are fetched
+  // kBarAhead bars ahead (in one process, alternating per step: bars 34.0-34.7 -> 26.1-27.0 ns
+  // per particle-step).
+  constexpr std::size_t kBarAhead = 32;
+  const std::array<const double*, 9> j_arrays{p.x.data(),  p.y.data(),  p.z.data(),      p.qw.data(),
+                                              p.qx.data(), p.qy.data(), p.qz.data(),     p.damage.data(),
+                                              s.damage_increment.data()};
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nb; ++b) {
+    if (b + kBarAhead < nb) {
+      const std::int32_t ja = bonds.bj[b + kBarAhead];
+      for (const double* a : j_arrays) __builtin_prefetch(a + ja);
+    }
     const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
     const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
     const double l = norm(d);
