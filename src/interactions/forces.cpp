@@ -48,6 +48,40 @@ void ForceScratch::resize_bars(std::size_t n) {
   for (auto* v : bar_arrays(*this)) v->assign(n, 0.0);
 }
 
+void ForceScratch::reset_share_counters(int nshares) {
+  const int blocks = (nshares + kSharesPerThread - 1) / kSharesPerThread;
+  if (share_counter_count < 2 * blocks) {
+    share_counters = std::make_unique<ShareCounter[]>(2 * blocks);
+    share_counter_count = 2 * blocks;
+  }
+  for (int k = 0; k < share_counter_count; ++k) share_counters[k].next.store(0, std::memory_order_relaxed);
+}
+
+namespace {
+// Called by every thread of a parallel region: runs f(share) once for each of the nshares
+// shares, over all threads together. Thread t first takes the shares of its own block, in
+// order (block t: the rows that the particle loops' static schedule gives it, so the data stays
+// in its cache), then helps the other blocks, taking each one's next share, so the threads
+// finish together. Dealing every share to whichever thread came free (schedule(dynamic)) lost
+// that match: the benchmark ran 14 % slower than with one share per thread, although the
+// checkpoint of the full case ran faster. set: 0 or 1, the counters reset_share_counters zeroed.
+template <class F>
+inline void deal_shares(ForceScratch& s, int nshares, int set, F&& f) {
+  const int spt = ForceScratch::kSharesPerThread;
+  const int blocks = (nshares + spt - 1) / spt;
+  const int t = omp_get_thread_num();
+  ForceScratch::ShareCounter* counters = s.share_counters.get() + set * blocks;
+  for (int q = 0; q < blocks; ++q) {
+    const int b = (t + q) % blocks;  // its own block first, then the next ones
+    for (;;) {
+      const int k = counters[b].next.fetch_add(1, std::memory_order_relaxed);
+      if (k >= spt || b * spt + k >= nshares) break;
+      f(b * spt + k);
+    }
+  }
+}
+}  // namespace
+
 void ForceScratch::resize_slots(std::size_t n) {
   slot_record.assign(n, kNoRecord);
 }
@@ -188,6 +222,7 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   if (static_cast<int>(s.arenas.size()) < nshares) s.arenas.resize(nshares);
   if (static_cast<int>(s.stages.size()) < nthreads) s.stages.resize(nthreads);
   s.arena_used.assign(nshares, 0);  // (no allocation once sized)
+  s.reset_share_counters(nshares);
   // The gather reads a record for every slot, a real one or this empty one (no branch).
   static const ForceScratch::PairRecord no_pair{};
   bool full = false;
@@ -245,8 +280,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     auto ready = [&](std::size_t i, std::size_t i0) {
       return nl.count(i) == 0 || static_cast<std::size_t>(nl.row(i)[0]) >= i0;
     };
-#pragma omp for schedule(dynamic, 1)
-    for (int sh = 0; sh < nshares; ++sh) {
+#pragma omp barrier
+    deal_shares(s, nshares, 0, [&](const int sh) {
       const auto [i0, i1] = nl.share(sh, nshares);
       std::vector<ForceScratch::PairRecord>& arena = s.arenas[sh];
       std::uint32_t used = 0;
@@ -330,30 +365,33 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
           if (ready(i, i0)) gather(i);
       }
       s.arena_used[sh] = used;
-    }  // (the loop's barrier: every record exists)
-#pragma omp for schedule(dynamic, 1)
-    for (int sh = 0; sh < nshares; ++sh) {
+    });
+#pragma omp barrier
+    // (every record exists)
+    deal_shares(s, nshares, 1, [&](const int sh) {
       const auto [i0, i1] = nl.share(sh, nshares);
       for (std::size_t i = i0; i < i1; ++i)
         if (!ready(i, i0)) gather(i);
-    }
+    });
   }
   if (full) throw std::runtime_error("contact records: more touching pairs in one share of the rows than the record index can name");
 }
 
 namespace {
 // Runs body(record) over every record in use, arena by arena (one share of compute_overlaps's
-// rows each), dealt out to the threads as they come free. (Dealing the records out in chunks
-// of 64 instead was measured slower: contact pass 14.6 -> 17.7 ns on `weft bench --size-cm 7`.)
+// rows each), dealt out as compute_overlaps dealt them (deal_shares). (Dealing the records out
+// in chunks of 64 instead was measured slower: contact pass 14.6 -> 17.7 ns on
+// `weft bench --size-cm 7`.)
 template <class Body>
 inline void for_each_pair(ForceScratch& s, Body&& body) {
   const int narenas = static_cast<int>(s.arena_used.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int a = 0; a < narenas; ++a) {
+  s.reset_share_counters(narenas);
+#pragma omp parallel
+  deal_shares(s, narenas, 0, [&](const int a) {
     ForceScratch::PairRecord* rec = s.arenas[a].data();
     const std::uint32_t used = s.arena_used[a];
     for (std::uint32_t r = 0; r < used; ++r) body(rec[r]);
-  }
+  });
 }
 }  // namespace
 
@@ -541,6 +579,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   // Each pair once, in blocks of each arena, by the thread that filled it: its force on i (minus
   // it on j), the torques on both, its stiffness and heats.
   const int narenas = static_cast<int>(s.arena_used.size());
+  s.reset_share_counters(narenas);  // (both sets: this loop deals set 0, the gather set 1)
 #pragma omp parallel
   {
     Stage& st = s.contact_stages[omp_get_thread_num()];
@@ -551,8 +590,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         p.qz.data(), s.inv_inertial_mass.data(), s.inv_rot.data(), p.inv_ix.data(), p.inv_iy.data(),
         p.inv_iz.data(), s.inertial_mass.data(), p.temperature.data()};
     if (st.gx.size() < Stage::kBlock + kLanes) st.resize(Stage::kBlock + kLanes);  // once
-#pragma omp for schedule(dynamic, 1)
-    for (int a = 0; a < narenas; ++a) {
+    deal_shares(s, narenas, 0, [&](const int a) {
       ForceScratch::PairRecord* recs = s.arenas[a].data();
       const std::uint32_t used = s.arena_used[a];
       for (std::uint32_t r0 = 0; r0 < used; r0 += Stage::kBlock) {
@@ -623,12 +661,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           ps.lev_j = static_cast<float>(st.lev_j[c]);
         }
       }
-    }
+    });
   }
   // Each free particle gathers its pairs: the heat all to it when its partner is fixed, half
   // otherwise; conduction only between free particles.
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int sh = 0; sh < narenas; ++sh) {
+#pragma omp parallel
+  deal_shares(s, narenas, 1, [&](const int sh) {
     const auto [g0, g1] = nl.share(sh, narenas);
     for (std::size_t i = g0; i < g1; ++i) {
       s.heat_viscous[i] = s.heat_conduction[i] = 0;
@@ -654,7 +692,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
       s.heat_viscous[i] = heat;
       s.heat_conduction[i] = conducted;
     }
-  }
+  });
 }
 
 void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {

@@ -3,7 +3,9 @@
 // (OpenMP), reads its neighbours and writes only its own particle's entries.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "interactions/bond_table.hpp"
@@ -72,11 +74,21 @@ struct ForceScratch {
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
   static constexpr int kArenaBits = 24;  // record index within its share's arena
   // The contact passes cut the rows into this many shares for nthreads threads, one arena each,
-  // dealt out to the threads as they come free (more shares than threads, for balance).
+  // in blocks of kSharesPerThread (deal_shares): more shares than threads, for balance.
   static constexpr int kSharesPerThread = 8;
   static int pair_shares(int nthreads) {
     return std::min(nthreads * kSharesPerThread, (1 << (32 - kArenaBits)) - 1);
   }
+  // Each block's next share, for deal_shares: two sets (pass 1 deals twice in one parallel
+  // region), each counter on its own cache line.
+  struct alignas(64) ShareCounter {
+    std::atomic<int> next{0};
+  };
+  std::unique_ptr<ShareCounter[]> share_counters;
+  int share_counter_count = 0;
+  // Before a parallel region that deals the shares: every counter of both sets to 0 (allocates
+  // only when the share count grows).
+  void reset_share_counters(int nshares);
   std::vector<std::vector<PairRecord>> arenas;
   std::vector<std::uint32_t> arena_used;  // records in use per arena, this step
   // Per slot of the neighbour list: during pass 1, the record of the slot's pair or kNoRecord
