@@ -16,6 +16,31 @@ namespace weft::cli {
 using nlohmann::json;
 
 namespace {
+// What both benchmarks report of `steps` timed steps (wall seconds) on `threads` threads: the
+// rate, the neighbour list's statistics, the heap memory and the phases.
+json bench_report(const Simulation& sim, int steps, int threads, double wall) {
+  const double n = static_cast<double>(sim.particles.size());
+  const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
+                                           sim.bonds.bytes());
+  return {{"ns_per_particle_step", wall * 1e9 / (n * steps)},
+          {"particles", sim.particles.size()},
+          {"steps", steps},
+          {"threads", threads},
+          {"wall_seconds", wall},
+          {"neighbor_list_builds", sim.neighbors.builds()},
+          {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / n},
+          // each pair in both particles' counts
+          {"overlapping_pairs_per_particle", static_cast<double>(2 * sim.scratch.touching_pairs()) / n},
+          {"longest_row", sim.neighbors.longest_row()},
+          {"bytes_per_particle", bytes / n},
+          {"phase_ns_per_particle_step", phase_profile(sim, steps)}};
+}
+
+void print_phases(const json& report) {
+  const json& phases = report["phase_ns_per_particle_step"];
+  for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
+}
+
 // The fixed benchmark workload (docs/performance.md): one layer of Style 706, 2.5 cm x 2.5 cm,
 // clamped on two edges, the FSP in contact from the first step at 300 m/s, 300 steps timed
 // after 20 warm-up steps, full physics (bars, rotation, contact, EOS, damage, viscosity).
@@ -37,31 +62,17 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) sim.step();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::size_t overlapping = 2 * sim.scratch.touching_pairs();  // each pair in both particles' counts
-  const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
-  const std::string workload = fmt::format(
+  json j = bench_report(sim, steps, nt, wall);
+  j["workload"] = fmt::format(
       "style706, {} layer(s), {}x{} cm clamped on two edges, fsp_22 (chisel FSP) at 300 m/s in contact, full physics",
       layers, size_cm, size_cm);
-  const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
-                                           sim.bonds.bytes());
-  json j = {{"workload", workload},
-            {"ns_per_particle_step", ns},
-            {"particles", sim.particles.size()},
-            {"steps", steps},
-            {"threads", nt},
-            {"wall_seconds", wall},
-            {"neighbor_list_builds", sim.neighbors.builds()},
-            {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / sim.particles.size()},
-            {"overlapping_pairs_per_particle", static_cast<double>(overlapping) / sim.particles.size()},
-            {"longest_row", sim.neighbors.longest_row()},
-            {"bytes_per_particle", bytes / sim.particles.size()}};
-  const json phases = phase_profile(sim, steps);
-  j["phase_ns_per_particle_step"] = phases;
-  if (as_json) std::cout << j.dump(2) << "\n";
-  else fmt::print("bench: {} particles x {} steps on {} threads: {:.1f} ns per particle-step ({:.2f} s)\n",
-                  sim.particles.size(), steps, nt, ns, wall);
-  if (!as_json)
-    for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
+  if (as_json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  fmt::print("bench: {} particles x {} steps on {} threads: {:.1f} ns per particle-step ({:.2f} s)\n",
+             sim.particles.size(), steps, nt, j["ns_per_particle_step"].get<double>(), wall);
+  print_phases(j);
   return 0;
 }
 
@@ -87,23 +98,9 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
     runs.push_back(ns);
     if (k == 0 || ns < best_ns) {
       best_ns = ns;
-      const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
-                                               sim.bonds.bytes());
-      best = {{"workload", fmt::format("checkpoint of {} ({}), steps from t = {:.4g} us", c.scenario.name, run_dir,
-                                       t_start)},
-              {"ns_per_particle_step", ns},
-              {"particles", sim.particles.size()},
-              {"steps", steps},
-              {"threads", c.threads},
-              {"wall_seconds", wall},
-              {"start_time_us", t_start},
-              {"neighbor_list_builds", sim.neighbors.builds()},
-              {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / sim.particles.size()},
-              {"overlapping_pairs_per_particle",
-               static_cast<double>(2 * sim.scratch.touching_pairs()) / sim.particles.size()},
-              {"longest_row", sim.neighbors.longest_row()},
-              {"bytes_per_particle", bytes / sim.particles.size()},
-              {"phase_ns_per_particle_step", phase_profile(sim, steps)}};
+      best = bench_report(sim, steps, c.threads, wall);
+      best["workload"] = fmt::format("checkpoint of {} ({}), steps from t = {:.4g} us", c.scenario.name, run_dir, t_start);
+      best["start_time_us"] = t_start;
     }
   }
   best["repeats_ns_per_particle_step"] = runs;
@@ -116,8 +113,7 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
              best["threads"].get<int>(), best_ns, repeat);
   for (const auto& r : runs) fmt::print(" {:.1f}", r.get<double>());
   fmt::print(")\n");
-  const json& phases = best["phase_ns_per_particle_step"];
-  for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
+  print_phases(best);
   return 0;
 }
 }  // namespace

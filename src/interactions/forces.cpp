@@ -231,13 +231,14 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     ForceScratch::OverlapStage& st = s.stages[omp_get_thread_num()];
     // Each pair once, from its lower particle's row; both of its slots name the record. The rows
     // are cut into nshares contiguous shares, balanced by their listed entries
-    // (NeighborList::share), more shares than threads, dealt out as the threads come free: the
-    // VM's two vCPUs differ in memory speed, and a thread per share waited for the slower one
-    // (ForceScratch::pair_shares). A share's records sit in its arena in particle order, and
-    // the later passes take the same shares, arena by arena.
+    // (NeighborList::share), more shares than threads, dealt out by deal_shares (each thread its
+    // own block first, then helping the others): the VM's two vCPUs differ in memory speed, and
+    // a thread per share waited for the slower one (ForceScratch::pair_shares). A share's
+    // records sit in its arena in particle order, and the later passes take the same shares,
+    // arena by arena.
     // No record yet for any slot; a touching pair then names its record in both of its slots
-    // (the mirror may be in another share's rows, hence the barrier at the end of this loop).
-#pragma omp for schedule(static)
+    // (the mirror may be in another share's rows, hence the barrier after this loop).
+#pragma omp for schedule(static) nowait
     for (int sh = 0; sh < nshares; ++sh) {
       const auto [i0, i1] = nl.share(sh, nshares);
       std::fill(s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i0, 0)),
@@ -576,8 +577,8 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   if (static_cast<int>(s.contact_stages.size()) < nthreads) s.contact_stages.resize(nthreads);
   using Stage = ForceScratch::ContactStage;
   constexpr std::size_t kLanes = 8;
-  // Each pair once, in blocks of each arena, by the thread that filled it: its force on i (minus
-  // it on j), the torques on both, its stiffness and heats.
+  // Each pair once, in blocks of each arena, the arenas dealt out as compute_overlaps dealt them
+  // (deal_shares): its force on i (minus it on j), the torques on both, its stiffness and heats.
   const int narenas = static_cast<int>(s.arena_used.size());
   s.reset_share_counters(narenas);  // (both sets: this loop deals set 0, the gather set 1)
 #pragma omp parallel
@@ -716,9 +717,9 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
   // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
   // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
   // The bars run in the order of their first particle i; the second, j, is anywhere in the
-  // particle order (a Morton curve, sort_particles_spatially, not the yarns), so j's entries are fetched
-  // kBarAhead bars ahead (in one process, alternating per step: bars 34.0-34.7 -> 26.1-27.0 ns
-  // per particle-step).
+  // particle order (a Morton curve, sort_particles_spatially, not the yarns), so j's entries are
+  // fetched kBarAhead bars ahead (in one process, alternating per step: bars 34.0-34.7 ->
+  // 26.1-27.0 ns per particle-step).
   constexpr std::size_t kBarAhead = 32;
   const std::array<const double*, 9> j_arrays{p.x.data(),  p.y.data(),  p.z.data(),      p.qw.data(),
                                               p.qx.data(), p.qy.data(), p.qz.data(),     p.damage.data(),
