@@ -1,7 +1,11 @@
 // weft bench: see interface.md.
 #include <fmt/format.h>
 
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <iostream>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -16,6 +20,19 @@ namespace weft::cli {
 using nlohmann::json;
 
 namespace {
+// Whether this process runs with glibc's huge-page tunable (apps/huge_pages.cpp), and how much
+// of its memory is on transparent huge pages now (AnonHugePages of /proc/self/smaps_rollup,
+// 0 where that is not readable).
+json huge_pages_report() {
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  const bool requested = tunables && std::strstr(tunables, "glibc.malloc.hugetlb=1");
+  long long kib = 0;
+  std::ifstream in("/proc/self/smaps_rollup");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("AnonHugePages:", 0) == 0) kib = std::atoll(line.c_str() + 14);
+  return {{"requested", requested}, {"bytes", kib * 1024}};
+}
+
 // What both benchmarks report of `steps` timed steps (wall seconds) on `threads` threads: the
 // rate, the neighbour list's statistics, the heap memory and the phases.
 json bench_report(const Simulation& sim, int steps, int threads, double wall) {
@@ -33,6 +50,7 @@ json bench_report(const Simulation& sim, int steps, int threads, double wall) {
           {"overlapping_pairs_per_particle", static_cast<double>(2 * sim.scratch.touching_pairs()) / n},
           {"longest_row", sim.neighbors.longest_row()},
           {"bytes_per_particle", bytes / n},
+          {"huge_pages", huge_pages_report()},
           {"phase_ns_per_particle_step", phase_profile(sim, steps)}};
 }
 

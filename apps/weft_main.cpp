@@ -7,11 +7,13 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "huge_pages.hpp"
 #include "io/scenario.hpp"
 #include "solver/simulation.hpp"
 
 int main(int argc, char** argv) {
   using namespace weft;
+  cli::ask_for_huge_pages(argv);
   CLI::App app{"weft: yarn-level impact simulation of woven armour (hybrid particle-element model)"};
   app.require_subcommand(1);
   const std::vector<cli::Registered> commands = {cli::register_run(app), cli::register_fabric(app),

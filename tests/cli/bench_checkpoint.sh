@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `weft bench --checkpoint RUN_DIR` times real steps of a real run: it restores the checkpoint
 # (the run's particles, from the checkpoint's time) and reports every repeat; bad use is refused
-# with exit code 2.
+# with exit code 2. The executable asks for huge pages unless WEFT_HUGE_PAGES=0, and the run's
+# results do not depend on it.
 set -u
 weft="$1"
 tmp=$(mktemp -d)
@@ -10,9 +11,11 @@ trap 'rm -rf "$tmp"' EXIT
 checkpointed_patch bench_test 3 1 > "$tmp/run.toml"
 "$weft" run "$tmp/run.toml" --out "$tmp/run" --quiet >/dev/null || { echo "FAIL: run"; exit 1; }
 "$weft" bench --checkpoint "$tmp/run" --steps 4 --repeat 2 --json > "$tmp/bench.json" || { echo "FAIL: bench"; exit 1; }
-python3 - "$tmp/run/summary.json" "$tmp/bench.json" <<'PY' || exit 1
+WEFT_HUGE_PAGES=0 "$weft" run "$tmp/run.toml" --out "$tmp/small" --quiet >/dev/null || { echo "FAIL: run, small pages"; exit 1; }
+WEFT_HUGE_PAGES=0 "$weft" bench --checkpoint "$tmp/small" --steps 1 --json > "$tmp/small.json" || { echo "FAIL: bench, small pages"; exit 1; }
+python3 - "$tmp/run/summary.json" "$tmp/bench.json" "$tmp/small/summary.json" "$tmp/small.json" <<'PY' || exit 1
 import json, sys
-run, b = (json.load(open(p)) for p in sys.argv[1:3])
+run, b, small_run, small = (json.load(open(p)) for p in sys.argv[1:5])
 def check(ok, what):
     if not ok:
         print("FAIL:", what, json.dumps(b, indent=1)); sys.exit(1)
@@ -24,7 +27,12 @@ reps = b["repeats_ns_per_particle_step"]
 check(len(reps) == 2 and all(r > 0 for r in reps), "two timed repeats")
 check(b["ns_per_particle_step"] == min(reps), "the fastest repeat reported")
 check(sum(b["phase_ns_per_particle_step"].values()) > 0, "phase times")
-print("ok: bench from a checkpoint,", b["ns_per_particle_step"], "ns per particle-step")
+check(b["huge_pages"]["requested"] and not small["huge_pages"]["requested"], "huge pages asked for unless WEFT_HUGE_PAGES=0")
+for key in ("residual_velocity_m_s", "end_time_us", "steps", "failed_particles"):
+    check(run[key] == small_run[key], "the same run on small pages: " + key)
+check(run["energy_j"] == small_run["energy_j"], "the same energies on small pages")
+print("ok: bench from a checkpoint,", b["ns_per_particle_step"], "ns per particle-step; huge pages:",
+      b["huge_pages"]["bytes"] >> 20, "MiB")
 PY
 expect2() {  # expect2 WHAT ARGS...: exit code 2 with a message on stderr
   what="$1"; shift
