@@ -228,6 +228,8 @@ void check_neighbor_list(double width, double thickness) {
     ParticleInit pi;
     pi.position = {width * u(rng), 0.66 * width * u(rng), thickness * u(rng)};
     if (i % 3 == 1) pi.position = p.position(i - 1) + Vec3{0.012, 0, 0};  // bonded to i - 1 below
+    // a hub bonded to six particles around it (more than the build holds in registers)
+    if (i >= 602 && i <= 617 && i % 3 == 2) pi.position = p.position(599) + Vec3{0.002 * ((i - 599) / 3), 0.001, 0.0005};
     if (i >= n - 40) pi.position = {0.3 + 0.05 * u(rng), 0.2 + 0.05 * u(rng), thickness + 0.02 * u(rng)};  // the body
     pi.velocity = i % 50 == 0 ? Vec3{0, 0, 0.4 + u(rng)} : Vec3{};  // fast fragments: wide skins
     pi.semi_axes = {0.01, 0.008, 0.006};
@@ -238,6 +240,7 @@ void check_neighbor_list(double width, double thickness) {
   }
   BondTable bonds;
   for (int i = 0; i + 1 < n; i += 3) bonds.add(i, i + 1, 0.01, 1e-6, 1, 1);
+  for (int i = 602; i <= 617; i += 3) bonds.add(599, i, 0.01, 1e-6, 1, 1);
   bonds.finalize(n);
   // particles at rest that a force is setting in motion: their skins grow with the acceleration
   for (int i = 25; i < n - 40; i += 50) p.fz[i] = (10.0 + 40.0 * u(rng)) * p.mass[i];
@@ -298,6 +301,7 @@ void check_neighbor_list(double width, double thickness) {
   EXPECT_EQ(nl.upper_pairs(), nl.pairs() / 2);
   EXPECT_GT(expected_pairs, 400u);   // the cloud is dense enough to test something
   EXPECT_GT(excluded_near, 50u);     // and the exclusions are exercised
+  for (int i = 602; i <= 617; i += 3) EXPECT_FALSE(listed(599, i)) << "hub and its partner " << i;
 }
 }  // namespace
 

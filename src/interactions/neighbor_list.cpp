@@ -6,43 +6,79 @@
 #include <stdexcept>
 
 #include <omp.h>
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
 #include <immintrin.h>
 #endif
 
 namespace weft {
 
 namespace {
-// Appends to out[cnt..] the candidates k in [k0, k1) within the cut-off of a particle at (x, y, z)
-// with search radius r: |s_k - x|^2 <= (r + sr_k)^2, from single-precision copies, so the test of
-// (i, j) and that of (j, i) are the same operations on the same numbers. Returns the new count.
-inline std::size_t within_cut(const float* sx, const float* sy, const float* sz, const float* sr, std::int32_t k0,
-                              std::int32_t k1, double x, double y, double z, double r, std::int32_t* out,
-                              std::size_t cnt) {
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  // Eight candidates at a time; the passing indices are compressed into out. The last, partial
-  // group is masked, so every candidate takes the same instructions.
-  const __m512d X = _mm512_set1_pd(x), Y = _mm512_set1_pd(y), Z = _mm512_set1_pd(z), R = _mm512_set1_pd(r);
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+// The particle whose row is searched: where it is, its search radius, and what excludes a pair
+// with it (itself, another fixed particle when it is fixed, its own rigid body, its bonded
+// partners, up to kHeld of them).
+struct Searcher {
+  static constexpr int kHeld = 4;
+  double x, y, z, r;
+  std::int32_t self;
+  std::int32_t fixed;  // 1 or 0
+  std::int32_t body;   // -1: none
+  std::int32_t partner[kHeld];  // -1: none
+};
+// The cell list's particles in column order: single-precision positions and search radii, and
+// the particle, its fixed flag and its rigid body at each place.
+struct Columns {
+  const float *x, *y, *z, *r;
+  const std::int32_t* id;
+  const std::uint8_t* fixed;
+  const std::int32_t* body;
+};
+// Appends to out[cnt..] the particles at places [k0, k1) within the cut-off of s,
+// |c_k - c_s|^2 <= (r_s + r_k)^2 from single-precision copies (so the test of (i, j) and that of
+// (j, i) are the same operations on the same numbers), that no exclusion applies to. Returns the
+// new count. out needs 8 entries of room past the count.
+inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t k0, std::int32_t k1,
+                              std::int32_t* out, std::size_t cnt) {
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
+  // Eight places at a time, the exclusions tested in the same registers; the kept particles are
+  // compressed into out. The last, partial group is masked, so every place takes the same
+  // instructions. (The exclusions in a scalar loop over the passing places cost 115 of the
+  // scan's 362 cycles per particle.)
+  const __m512d X = _mm512_set1_pd(s.x), Y = _mm512_set1_pd(s.y), Z = _mm512_set1_pd(s.z), R = _mm512_set1_pd(s.r);
+  const __m256i self = _mm256_set1_epi32(s.self), body = _mm256_set1_epi32(s.body);
+  const __m256i p0 = _mm256_set1_epi32(s.partner[0]), p1 = _mm256_set1_epi32(s.partner[1]);
+  const __m256i p2 = _mm256_set1_epi32(s.partner[2]), p3 = _mm256_set1_epi32(s.partner[3]);
+  const __mmask8 fixed_pair = s.fixed ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>(0);
+  const __mmask8 in_body = s.body >= 0 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>(0);
   for (std::int32_t k = k0; k < k1; k += 8) {
     const int left = k1 - k;
     const __mmask8 m = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1);
-    const __m512d dx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sx + k)), X);
-    const __m512d dy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sy + k)), Y);
-    const __m512d dz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sz + k)), Z);
-    const __m512d cut = _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, sr + k)), R);
+    const __m512d dx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.x + k)), X);
+    const __m512d dy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.y + k)), Y);
+    const __m512d dz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.z + k)), Z);
+    const __m512d cut = _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.r + k)), R);
     const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
     const __mmask8 pass = _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LE_OQ);
-    _mm256_mask_compressstoreu_epi32(out + cnt, pass, _mm256_add_epi32(_mm256_set1_epi32(k), lane));
-    cnt += static_cast<std::size_t>(__builtin_popcount(pass));
+    const __m256i id = _mm256_maskz_loadu_epi32(m, c.id + k);
+    const __m256i fx = _mm256_cvtepu8_epi32(_mm_maskz_loadu_epi8(m, c.fixed + k));
+    const __m256i bd = _mm256_maskz_loadu_epi32(m, c.body + k);
+    const __mmask8 excluded = _mm256_cmpeq_epi32_mask(id, self) | (fixed_pair & _mm256_test_epi32_mask(fx, fx)) |
+                              (in_body & _mm256_cmpeq_epi32_mask(bd, body)) | _mm256_cmpeq_epi32_mask(id, p0) |
+                              _mm256_cmpeq_epi32_mask(id, p1) | _mm256_cmpeq_epi32_mask(id, p2) |
+                              _mm256_cmpeq_epi32_mask(id, p3);
+    const __mmask8 keep = pass & static_cast<__mmask8>(~excluded);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + cnt), _mm256_maskz_compress_epi32(keep, id));
+    cnt += static_cast<std::size_t>(__builtin_popcount(keep));
   }
 #else
-  // branch-free: write every candidate, advance only past those within reach
+  // branch-free: write every candidate, advance only past those within reach and not excluded
   for (std::int32_t k = k0; k < k1; ++k) {
-    const double rx = sx[k] - x, ry = sy[k] - y, rz = sz[k] - z;
-    const double cut = r + static_cast<double>(sr[k]);
-    out[cnt] = k;
-    cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) ? 1 : 0;
+    const double rx = c.x[k] - s.x, ry = c.y[k] - s.y, rz = c.z[k] - s.z;
+    const double cut = s.r + static_cast<double>(c.r[k]);
+    const std::int32_t j = c.id[k];
+    bool excluded = (j == s.self) | ((s.fixed != 0) & (c.fixed[k] != 0)) | ((s.body >= 0) & (c.body[k] == s.body));
+    for (int q = 0; q < Searcher::kHeld; ++q) excluded |= j == s.partner[q];
+    out[cnt] = j;
+    cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) & !excluded ? 1 : 0;
   }
 #endif
   return cnt;
@@ -57,7 +93,8 @@ std::size_t NeighborList::bytes() const {
   return (list_.capacity() + mirror_.capacity() + above_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity() + upper_i_.capacity() + upper_j_.capacity() + upper_slot_.capacity()) * sizeof(std::int32_t) +
          (offset_.capacity() + upper_offset_.capacity()) * sizeof(std::int64_t) +
-         (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + thread_rows_bytes();
+         (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + sfixed_.capacity() +
+         sbody_.capacity() * sizeof(std::int32_t) + thread_rows_bytes();
 }
 
 std::size_t NeighborList::split(int t, int nt) const {
@@ -135,7 +172,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) cell_items_[fill_[cell_of_[i]]++] = static_cast<std::int32_t>(i);
   // Sort each column by z and pack the sorted particles' coordinates and reach contiguously.
-  sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n);
+  sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n); sfixed_.resize(n); sbody_.resize(n);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (std::size_t c = 0; c < ncell; ++c) {
     const auto b0 = cell_items_.begin() + cell_start_[c], b1 = cell_items_.begin() + cell_start_[c + 1];
@@ -145,6 +182,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
       sx_[k] = static_cast<float>(p.x[*it]); sy_[k] = static_cast<float>(p.y[*it]); sz_[k] = static_cast<float>(p.z[*it]);
       sr_[k] = search_radius(*it);
+      sfixed_[k] = p.fixed[*it] != 0 ? 1 : 0;
+      sbody_[k] = p.body[*it];
     }
   }
   offset_.resize(n + 1);
@@ -168,6 +207,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     if (mine.capacity() < nchunk) mine.reserve(nchunk);  // (kept between builds)
     std::size_t used = 0;
     const float* sz = sz_.data();
+    const Columns columns{sx_.data(), sy_.data(), sz_.data(), sr_.data(), cell_items_.data(), sfixed_.data(), sbody_.data()};
 #pragma omp for schedule(dynamic, 1) nowait
     for (std::size_t ch = 0; ch < nchunk; ++ch) {
       mine.push_back(static_cast<std::int32_t>(ch));
@@ -210,28 +250,23 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
             ++ncol;
           }
         }
-        if (buf.size() < used + total) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
+        if (buf.size() < used + total + 8) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
         std::int32_t* out = buf.data() + used;
-        std::size_t cnt = 0;
-        for (int q = 0; q < ncol; ++q)
-          cnt = within_cut(sx_.data(), sy_.data(), sz, sr_.data(), k0[q], k1[q], xf, yf, zf, rf, out, cnt);
-        // The exclusions on the few that pass (itself, two fixed particles, two of one rigid
-        // body, a bonded pair), without a branch: each is written, and kept only if none
-        // applies. A particle's bonded partners (two to four along a yarn) are held in registers.
-        const bool fi = p.fixed[i] != 0;
-        const std::int32_t bodyi = p.body[i];
+        // The exclusions (itself, two fixed particles, two of one rigid body, a bonded pair) in
+        // the cut-off test: a particle's bonded partners (two to four along a yarn) are held in
+        // registers, and any beyond those are tested after.
         const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
-        std::int32_t partner[kHeldPartners];
-        for (int k = 0; k < kHeldPartners; ++k) partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
+        Searcher who{xf, yf, zf, rf, static_cast<std::int32_t>(i), p.fixed[i] != 0 ? 1 : 0, p.body[i], {}};
+        for (int k = 0; k < Searcher::kHeld; ++k) who.partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
         std::size_t kept = 0;
-        for (std::size_t q = 0; q < cnt; ++q) {
-          const std::int32_t j = cell_items_[out[q]];
-          bool excluded = (j == static_cast<std::int32_t>(i)) | (fi & (p.fixed[j] != 0)) |
-                          ((bodyi >= 0) & (bodyi == p.body[j]));
-          for (int k = 0; k < kHeldPartners; ++k) excluded |= j == partner[k];
-          if (nh > kHeldPartners) excluded |= bonds.bonded(static_cast<std::int32_t>(i), j);  // (not seen in a weave)
-          out[kept] = j;
-          kept += excluded ? 0 : 1;
+        for (int q = 0; q < ncol; ++q) kept = within_cut(columns, who, k0[q], k1[q], out, kept);
+        if (nh > Searcher::kHeld) {  // (not seen in a weave)
+          std::size_t still = 0;
+          for (std::size_t q = 0; q < kept; ++q) {
+            out[still] = out[q];
+            still += bonds.bonded(static_cast<std::int32_t>(i), out[q]) ? 0 : 1;
+          }
+          kept = still;
         }
         // Sorted rows: the pair order, and hence every floating-point sum, is independent of
         // the cell traversal order.

@@ -80,8 +80,9 @@ class NeighborList {
   // cell list scratch (kept between builds so no allocation after the first)
   std::vector<std::int32_t> cell_start_, cell_items_, cell_of_, fill_;
   std::vector<float> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach (+ kSlack in the cut-off)
+  std::vector<std::uint8_t> sfixed_;  // and of the fixed flag (1 or 0)
+  std::vector<std::int32_t> sbody_;   // and of the rigid body (-1: none)
   static constexpr std::size_t kChunk = 512;  // particles per chunk of the row scan
-  static constexpr int kHeldPartners = 4;     // bonded partners per particle tested without a loop
   std::vector<std::vector<std::int32_t>> thread_rows_;    // per-thread row buffers of one build
   std::vector<std::vector<std::int32_t>> thread_chunks_;  // the chunks each thread scanned
   std::vector<std::size_t> chunk_start_;                  // where each chunk's rows start in its thread's buffer
