@@ -336,9 +336,17 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         const std::size_t padded = (nc + kOverlapLanes - 1) / kOverlapLanes * kOverlapLanes;
         for (std::size_t c = nc; c < padded; ++c) st.copy(0, c);
         overlap_block(st, padded);
-        // 4. A record for each pair that overlaps, named in both of its slots.
+        // 4. A record for each pair that overlaps, named in both of its slots. The overlapping
+        //    ones are picked first without a branch (about half of the candidates overlap, and
+        //    the branch mispredicted).
+        std::uint32_t* touching = st.touching.data();
+        std::size_t nt = 0;
         for (std::size_t c = 0; c < nc; ++c) {
-          if (!(st.ov[c] > 0)) continue;
+          touching[nt] = static_cast<std::uint32_t>(c);
+          nt += st.ov[c] > 0 ? 1 : 0;
+        }
+        for (std::size_t q = 0; q < nt; ++q) {
+          const std::size_t c = touching[q];
           if (used >= (1u << ForceScratch::kArenaBits)) { full = true; continue; }
           // grows rarely (kept between steps), by a quarter: reserve first, or resize would double it
           if (used == arena.size()) {

@@ -110,6 +110,7 @@ struct ForceScratch {
   // directional radii, the lens and the gradients, for 8 pairs at once with AVX-512).
   struct OverlapStage {
     std::vector<std::uint32_t> pair;  // the upper pair (NeighborList::upper_i etc.)
+    std::vector<std::uint32_t> touching;  // the staged pairs that overlap (their places in the stage)
     // inputs: d = c_j - c_i, both orientations, both particles' 1/a^2, 1/b^2, 1/c^2
     std::vector<double> dx, dy, dz, qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, ia, ib, ic, ja, jb, jc;
     // outputs: PairOverlap's volume, area, r_eff and gradients, and the two directional radii
@@ -124,6 +125,7 @@ struct ForceScratch {
     std::size_t size() const { return pair.size(); }
     void resize(std::size_t n) {  // (grows rarely: kept between steps)
       pair.resize(n);
+      touching.resize(n);
       for (auto* v : arrays(*this)) v->resize(n);
     }
     void copy(std::size_t from, std::size_t to) {
@@ -131,7 +133,7 @@ struct ForceScratch {
       for (auto* v : arrays(*this)) (*v)[to] = (*v)[from];
     }
     std::size_t bytes() const {
-      std::size_t b = pair.capacity() * sizeof(std::uint32_t);
+      std::size_t b = (pair.capacity() + touching.capacity()) * sizeof(std::uint32_t);
       for (const auto* v : arrays(*this)) b += v->capacity() * sizeof(double);
       return b;
     }
