@@ -30,6 +30,33 @@ TEST(FreeRotor, AsymmetricEllipsoidConservesAngularMomentumAndEnergy) {
   EXPECT_LT(Lb.y, 2.0);
 }
 
+TEST(FreeRotor, SpinAboutOneBodyAxisTurnsByTheCayleyAngle) {
+  // Angular momentum along one body axis: only that axis's sub-rotations turn the body (the
+  // others have zero angle), so one step is q <- q (cos(a/2), sin(a/2) e) with L unchanged and a the
+  // Cayley angles summed: 2 atan(phi/2) for the middle (z) sub-rotation over the whole step,
+  // 2 x 2 atan(phi/4) for the outer (x, y) ones over half steps each, phi = L invI h. A closed
+  // form independent of the split's products (each axis's written out by hand).
+  const Vec3 invI{1.0 / 2.0, 1.0 / 3.0, 1.0 / 5.0};
+  const double h = 0.05;
+  const Quat q0 = Quat::from_axis_angle({0.3, -0.5, 0.8}, 1.1);
+  for (int axis = 0; axis < 3; ++axis) {
+    const Vec3 e{axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0, axis == 2 ? 1.0 : 0.0};
+    const double L = 40.0;  // phi = 0.4-1: the Cayley angle differs from phi by 5e-3 to 2e-2
+    Vec3 Lb = e * L;
+    Quat q = q0;
+    rotate_free(q, Lb, invI, h);
+    const double phi = L * (axis == 0 ? invI.x : axis == 1 ? invI.y : invI.z) * h;
+    const double angle = axis == 2 ? 2.0 * std::atan(0.5 * phi) : 4.0 * std::atan(0.25 * phi);
+    const Quat expect = q0 * Quat::from_axis_angle(e, angle);
+    EXPECT_NEAR(q.w, expect.w, 1e-14) << "axis " << axis;
+    EXPECT_NEAR(q.x, expect.x, 1e-14) << "axis " << axis;
+    EXPECT_NEAR(q.y, expect.y, 1e-14) << "axis " << axis;
+    EXPECT_NEAR(q.z, expect.z, 1e-14) << "axis " << axis;
+    EXPECT_NEAR(norm(Lb - e * L), 0.0, 1e-13) << "axis " << axis;
+    EXPECT_GT(std::abs(angle - phi), 1e-3);  // (the test tells the Cayley angle from phi)
+  }
+}
+
 TEST(FreeRotor, SpinningParticleInASimulation) {
   // One free ellipsoid with angular momentum: Simulation::step keeps L and E.
   Simulation sim;

@@ -15,37 +15,32 @@ namespace weft {
 // ---------------------------------------------------------------------------------------------
 // Free rotor (norm-preserving quaternion update).
 namespace {
-[[gnu::always_inline]] inline void cayley(double phi, double& c, double& s, double& qc, double& qs) {
-  const double t = 0.5 * phi, t2 = t * t, inv = 1.0 / (1.0 + t2);
-  c = (1.0 - t2) * inv;
-  s = 2.0 * t * inv;
-  const double r = 1.0 / std::sqrt(1.0 + t2);
-  qc = r;
-  qs = t * r;
-}
-// One sub-rotation about body axis `axis` by the angle L_axis invI_axis h: L turns the other way
-// (exact Cayley rotation), and q <- q (qc, qs e_axis), the products written out. Plain scalars so
-// the particle loop vectorises.
+// One sub-rotation about body axis `axis` by the Cayley angle 2 atan(t), t = L_axis invI_axis h / 2:
+// L turns the other way, exactly (cos = (1 - t^2)/(1 + t^2), sin = 2t/(1 + t^2)), and q <- q (1, t e_axis),
+// the products written out. The unit factor 1/sqrt(1 + t^2) of that quaternion is left out: the
+// five factors only scale q, and rotate_free_scalar normalises q once at the end, so the rotor
+// costs one division per sub-rotation and one square root in all, where each sub-rotation took
+// two divisions and a square root (the rotation loop of kick_drift: 547-599 -> 496-513 million
+// cycles in 205 steps of the full case). Plain scalars so the particle loop vectorises.
 template <int axis>
 [[gnu::always_inline]] inline void sub_rotate(double& qw, double& qx, double& qy, double& qz, double& Lx, double& Ly, double& Lz,
                        double iix, double iiy, double iiz, double h) {
-  double c, s, qc, qs;
   const double ow = qw, ox = qx, oy = qy, oz = qz;
+  const double phi = axis == 0 ? Lx * iix * h : axis == 1 ? Ly * iiy * h : Lz * iiz * h;
+  const double t = 0.5 * phi, t2 = t * t, inv = 1.0 / (1.0 + t2);
+  const double c = (1.0 - t2) * inv, s = 2.0 * t * inv;
   if constexpr (axis == 0) {
-    cayley(Lx * iix * h, c, s, qc, qs);
     const double ly = c * Ly + s * Lz, lz = -s * Ly + c * Lz;
     Ly = ly; Lz = lz;
-    qw = ow * qc - ox * qs; qx = ox * qc + ow * qs; qy = oy * qc + oz * qs; qz = oz * qc - oy * qs;
+    qw = ow - ox * t; qx = ox + ow * t; qy = oy + oz * t; qz = oz - oy * t;
   } else if constexpr (axis == 1) {
-    cayley(Ly * iiy * h, c, s, qc, qs);
     const double lx = c * Lx - s * Lz, lz = s * Lx + c * Lz;
     Lx = lx; Lz = lz;
-    qw = ow * qc - oy * qs; qx = ox * qc - oz * qs; qy = oy * qc + ow * qs; qz = oz * qc + ox * qs;
+    qw = ow - oy * t; qx = ox - oz * t; qy = oy + ow * t; qz = oz + ox * t;
   } else {
-    cayley(Lz * iiz * h, c, s, qc, qs);
     const double lx = c * Lx + s * Ly, ly = -s * Lx + c * Ly;
     Lx = lx; Ly = ly;
-    qw = ow * qc - oz * qs; qx = ox * qc + oy * qs; qy = oy * qc - ox * qs; qz = oz * qc + ow * qs;
+    qw = ow - oz * t; qx = ox + oy * t; qy = oy - ox * t; qz = oz + ow * t;
   }
 }
 [[gnu::always_inline]] inline void rotate_free_scalar(double& qw, double& qx, double& qy, double& qz, double& Lx, double& Ly, double& Lz,
@@ -55,7 +50,8 @@ template <int axis>
   sub_rotate<2>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, h);
   sub_rotate<1>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, 0.5 * h);
   sub_rotate<0>(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, 0.5 * h);
-  const double inv = 1.0 / std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);  // remove round-off drift
+  // the unit quaternion of the five rotations (and no round-off drift)
+  const double inv = 1.0 / std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);
   qw *= inv; qx *= inv; qy *= inv; qz *= inv;
 }
 }  // namespace
