@@ -188,6 +188,9 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   }
   offset_.resize(n + 1);
   offset_[0] = 0;
+  above_.resize(n);
+  upper_offset_.resize(n + 1);
+  upper_offset_[0] = 0;
   // One pass: the particles are dealt out in chunks (the projectile's particles and the fabric
   // under it have the long candidate lists); each thread scans its chunks into its own buffer,
   // noting where each chunk's rows start, then copies them into the CSR list at the offsets the
@@ -271,6 +274,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         // Sorted rows: the pair order, and hence every floating-point sum, is independent of
         // the cell traversal order.
         std::sort(out, out + kept);
+        // where the row's partners above i start (first_above), while the row is at hand
+        above_[i] = static_cast<std::int32_t>(std::upper_bound(out, out + kept, static_cast<std::int32_t>(i)) - out);
         offset_[i + 1] = static_cast<std::int64_t>(kept);
         longest = std::max(longest, static_cast<int>(kept));
         used += kept;
@@ -279,67 +284,70 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
 #pragma omp barrier
 #pragma omp single
     {
-      for (std::size_t i = 0; i < n; ++i) offset_[i + 1] += offset_[i];
+      // the row offsets, and the upper pairs' (each row's partners above its particle)
+      for (std::size_t i = 0; i < n; ++i) {
+        upper_offset_[i + 1] = upper_offset_[i] + static_cast<std::size_t>(offset_[i + 1] - above_[i]);
+        offset_[i + 1] += offset_[i];
+      }
       const std::size_t all = static_cast<std::size_t>(offset_[n]);
       // Grow with headroom so the list is rarely reallocated as contacts multiply.
       if (all > list_.capacity()) list_.reserve(all + all / 2 + 1024);
       list_.resize(all);
+      // The upper pairs as one flat list (kept between builds: no allocation once grown).
+      const std::size_t nup = upper_offset_[n];
+      for (auto* v : {&upper_i_, &upper_j_}) {
+        if (v->capacity() < nup) v->reserve(nup + nup / 2 + 1024);
+        v->resize(nup);
+      }
+      if (upper_slot_.capacity() < nup) upper_slot_.reserve(nup + nup / 2 + 1024);
+      upper_slot_.resize(nup);
     }
+    // Each chunk's rows into the list, and their upper pairs, from the thread's buffer.
     for (const std::int32_t ch : mine) {
       const std::size_t i0 = static_cast<std::size_t>(ch) * kChunk, i1 = std::min(n, i0 + kChunk);
-      const auto from = buf.begin() + static_cast<std::ptrdiff_t>(chunk_start_[ch]);
+      const std::int32_t* from = buf.data() + chunk_start_[ch];
       std::copy(from, from + (offset_[i1] - offset_[i0]), list_.begin() + offset_[i0]);
+      for (std::size_t i = i0; i < i1; ++i) {
+        const std::int32_t* r = from + (offset_[i] - offset_[i0]);
+        std::size_t u = upper_offset_[i];
+        for (std::int32_t k = above_[i]; k < count(i); ++k, ++u) {
+          upper_i_[u] = static_cast<std::int32_t>(i);
+          upper_j_[u] = r[k];
+          upper_slot_[u] = static_cast<std::uint32_t>(slot(i, k));
+        }
+      }
     }
   }
   longest_row_ = longest;
-  // Each row's first partner above its particle.
-  above_.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t* r = row(i);
-    above_[i] = static_cast<std::int32_t>(std::upper_bound(r, r + count(i), static_cast<std::int32_t>(i)) - r);
-  }
-  // The upper pairs as one flat list (kept between builds: no allocation once grown).
-  upper_offset_.resize(n + 1);
-  upper_offset_[0] = 0;
-  for (std::size_t i = 0; i < n; ++i) upper_offset_[i + 1] = upper_offset_[i] + static_cast<std::size_t>(count(i) - above_[i]);
-  const std::size_t nup = upper_offset_[n];
-  for (auto* v : {&upper_i_, &upper_j_}) {
-    if (v->capacity() < nup) v->reserve(nup + nup / 2 + 1024);
-    v->resize(nup);
-  }
-  if (upper_slot_.capacity() < nup) upper_slot_.reserve(nup + nup / 2 + 1024);
-  upper_slot_.resize(nup);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::size_t u = upper_offset_[i];
-    for (std::int32_t k = above_[i]; k < count(i); ++k, ++u) {
-      upper_i_[u] = static_cast<std::int32_t>(i);
-      upper_j_[u] = row(i)[k];
-      upper_slot_[u] = static_cast<std::uint32_t>(slot(i, k));
-    }
-  }
-  // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Each slot
-  // is written once, by the lower particle of its pair.
+  // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Rows are
+  // sorted, so row j's partners below j are met in the upper pairs' order (ascending i): the k-th
+  // upper pair that names j comes from row j's k-th entry. Each thread walks the upper pairs and
+  // takes those whose j is in its range, with a cursor per row (cell_of_, free after the scan),
+  // instead of a binary search in row j per pair (whose row is anywhere in memory).
   if (list_.size() >= std::numeric_limits<std::uint32_t>::max())
     throw std::runtime_error("neighbour list: more slots than a 32-bit mirror index can name");
   if (mirror_.capacity() < list_.size()) mirror_.reserve(list_.capacity());
   mirror_.resize(list_.size());
+  std::int32_t* cursor = cell_of_.data();  // (n entries)
   bool asymmetric = false;
-#pragma omp parallel for schedule(static) reduction(|| : asymmetric)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t* r = row(i);
-    const std::int32_t cnt = count(i);
-    const std::int32_t self = static_cast<std::int32_t>(i);
-    for (std::int32_t k = first_above(i); k < cnt; ++k) {
-      const std::int32_t j = r[k];
-      const std::int32_t* rj = row(j);
-      const std::int32_t* at = std::lower_bound(rj, rj + count(j), self);
-      if (at == rj + count(j) || *at != self) { asymmetric = true; continue; }
-      const std::size_t a = slot(i, k), b = slot(j, static_cast<int>(at - rj));
+#pragma omp parallel reduction(|| : asymmetric)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::size_t j0 = n * t / nt, j1 = n * (t + 1) / nt;
+    for (std::size_t j = j0; j < j1; ++j) cursor[j] = 0;
+    // (i < j < j1, so no pair past row j1's; the pairs of rows below j0 mostly name j below j0
+    // too, the list's partners being close on the Morton curve, so the test below predicts well)
+    for (std::size_t u = 0, u_end = upper_offset_[j1]; u < u_end; ++u) {
+      const std::size_t j = static_cast<std::size_t>(upper_j_[u]);
+      if (j < j0 || j >= j1) continue;
+      const std::int32_t k = cursor[j]++;
+      if (k >= above_[j] || row(j)[k] != upper_i_[u]) { asymmetric = true; break; }
+      const std::size_t a = upper_slot_[u], b = slot(j, k);
       mirror_[a] = static_cast<std::uint32_t>(b);
       mirror_[b] = static_cast<std::uint32_t>(a);
     }
+    // every partner below j was met
+    for (std::size_t j = j0; j < j1 && !asymmetric; ++j) asymmetric = cursor[j] != above_[j];
   }
   if (asymmetric) throw std::logic_error("neighbour list: a pair is listed in one row only");
 }
