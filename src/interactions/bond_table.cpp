@@ -17,7 +17,7 @@ void BondTable::finalize(std::size_t n) {
   std::vector<std::int32_t> fill(offset.begin(), offset.end() - 1);
   for (std::size_t b = 0; b < bars(); ++b) {
     half_partner[fill[bi[b]]] = bj[b]; half_bar[fill[bi[b]]++] = static_cast<std::int32_t>(b);
-    half_partner[fill[bj[b]]] = bi[b]; half_bar[fill[bj[b]]++] = static_cast<std::int32_t>(b);
+    half_partner[fill[bj[b]]] = bi[b]; half_bar[fill[bj[b]]++] = ~static_cast<std::int32_t>(b);
   }
 }
 

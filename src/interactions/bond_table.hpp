@@ -14,8 +14,12 @@ struct BondTable {
   std::vector<double> E;       // average Young's modulus, eq 4.29
   std::vector<double> mu;      // average shear modulus (rotational penalty)
   std::vector<double> damage;  // bar damage d_ij (eq 4.31), kept for output
-  // CSR: bars touching particle i are half[offset[i] .. offset[i+1])
+  // CSR: bars touching particle i are half[offset[i] .. offset[i+1]): the partner, and the bar b
+  // as b where i is its first particle bi[b] and as ~b (negative) where i is bj[b], so a gather
+  // knows which end it is without reading bi[b] (bar_of, first_end)
   std::vector<std::int32_t> offset, half_partner, half_bar;
+  static constexpr std::int32_t bar_of(std::int32_t half) { return half >= 0 ? half : ~half; }
+  static constexpr bool first_end(std::int32_t half) { return half >= 0; }
 
   std::size_t bars() const { return bi.size(); }
   std::size_t bytes() const {

@@ -769,8 +769,11 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
     Vec3 f{}, t{};
     double eps_sum = 0, heat = 0;
     for (std::int32_t h = b0; h < b1; ++h) {
-      const std::int32_t b = bonds.half_bar[h];
-      const double sign = bonds.bi[b] == static_cast<std::int32_t>(i) ? 1.0 : -1.0;
+      // (which end i is, from the half-bar itself: reading bi[b] was one more line per bar
+      // whose first particle is elsewhere)
+      const std::int32_t half = bonds.half_bar[h];
+      const std::int32_t b = BondTable::bar_of(half);
+      const double sign = BondTable::first_end(half) ? 1.0 : -1.0;
       f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
       t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
       eps_sum += s.bar_strain[b];
