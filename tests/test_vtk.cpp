@@ -157,7 +157,7 @@ TEST(Vtk, VtkReaderLoadsTheSnapshotOfASimulation) {
     const double s = TensionBar::strain(norm(p.position(bonds.bi[k]) - p.position(bonds.bj[k])), bonds.l0[k]);
     smin = std::min(smin, s);
     smax = std::max(smax, s);
-    bdmax = std::max(bdmax, bonds.damage[k]);
+    bdmax = std::max(bdmax, bonds.damage_of(k, p.damage));
   }
   expect_range(B["cell_data"]["strain"], smin, smax, 1e-6, "bar strain");
   expect_range(B["cell_data"]["damage"], 0.0, bdmax, 1e-7, "bar damage");

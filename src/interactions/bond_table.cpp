@@ -31,7 +31,7 @@ void BondTable::sort_by_particle() {
     auto old = v;
     for (std::size_t k = 0; k < nb; ++k) v[k] = old[order[k]];
   };
-  apply(bi); apply(bj); apply(l0); apply(V0); apply(E); apply(mu); apply(damage);
+  apply(bi); apply(bj); apply(l0); apply(V0); apply(E); apply(mu);
 }
 
 }  // namespace weft

@@ -13,7 +13,6 @@ struct BondTable {
   std::vector<double> V0;      // average solid volume, eq 4.28
   std::vector<double> E;       // average Young's modulus, eq 4.29
   std::vector<double> mu;      // average shear modulus (rotational penalty)
-  std::vector<double> damage;  // bar damage d_ij (eq 4.31), kept for output
   // CSR: bars touching particle i are half[offset[i] .. offset[i+1]): the partner, and the bar b
   // as b where i is its first particle bi[b] and as ~b (negative) where i is bj[b], so a gather
   // knows which end it is without reading bi[b] (bar_of, first_end)
@@ -25,17 +24,22 @@ struct BondTable {
   std::size_t bytes() const {
     return (bi.capacity() + bj.capacity() + offset.capacity() + half_partner.capacity() + half_bar.capacity()) *
                sizeof(std::int32_t) +
-           (l0.capacity() + V0.capacity() + E.capacity() + mu.capacity() + damage.capacity()) * sizeof(double);
+           (l0.capacity() + V0.capacity() + E.capacity() + mu.capacity()) * sizeof(double);
   }
   void add(std::int32_t i, std::int32_t j, double l0_, double V0_, double E_, double mu_) {
     bi.push_back(i); bj.push_back(j); l0.push_back(l0_); V0.push_back(V0_); E.push_back(E_);
-    mu.push_back(mu_); damage.push_back(0.0);
+    mu.push_back(mu_);
   }
   // Build the CSR view for n particles.
   void finalize(std::size_t n);
   // Order the bars by their lower particle index (then the higher), so the bar loops walk the
   // particle arrays, and each particle's gather walks the per-bar arrays, nearly in order.
   void sort_by_particle();
+  // The bar's damage d_ij, the mean of its particles' (eq 4.31): what the bar law uses, computed
+  // where it is needed (output) rather than stored per bar every step.
+  double damage_of(std::size_t b, const std::vector<double>& particle_damage) const {
+    return 0.5 * (particle_damage[bi[b]] + particle_damage[bj[b]]);
+  }
   bool bonded(std::int32_t i, std::int32_t j) const {
     for (std::int32_t k = offset[i]; k < offset[i + 1]; ++k)
       if (half_partner[k] == j) return true;

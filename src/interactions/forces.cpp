@@ -759,7 +759,6 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
       heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
     }
     s.bar_heat[b] = heat;
-    bonds.damage[b] = dmg;
   }
   // Pass B, per particle: gather its bars (each particle writes only itself).
   const std::size_t n = p.size();

@@ -73,6 +73,7 @@ class BinaryReader {
   std::size_t pos_ = 0;
 };
 
-inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '2'};  // 2: no per-bar energies
+// 2: no per-bar energies; 3: no per-bar damage (BondTable::damage_of)
+inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '3'};
 
 }  // namespace weft

@@ -261,7 +261,7 @@ VtuData bar_grid(const Simulation& sim) {
     d.connectivity[2 * k + 1] = j;
     d.offsets[k] = static_cast<std::int32_t>(2 * k + 2);
     strain[k] = static_cast<float>(TensionBar::strain(norm(p.position(i) - p.position(j)), b.l0[k]));
-    damage[k] = static_cast<float>(b.damage[k]);
+    damage[k] = static_cast<float>(b.damage_of(k, p.damage));
   }
   d.cell_data = {make_vtu_array("strain", 1, strain), make_vtu_array("damage", 1, damage)};
   return d;

@@ -65,7 +65,6 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
   w.put(st.threads);
   w.put(sim.counters());
   sim.particles.for_each_field([&](auto& v) { w.put_vec(v); });
-  w.put_vec(sim.bonds.damage);
   w.put<std::uint64_t>(sim.bodies.size());
   for (const auto& b : sim.bodies) {
     for (const Vec3& v : {b.position, b.velocity, b.angular_momentum, b.force, b.torque}) w.put(v);
@@ -334,6 +333,9 @@ std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const Ru
   ss << in.rdbuf();
   BinaryReader r(ss.str(), path);
   const auto magic = r.get<std::array<char, 8>>();
+  if (std::string(magic.data(), 7) == std::string(checkpoint_magic, 7) && magic[7] != checkpoint_magic[7])
+    r.fail(fmt::format("a checkpoint of another weft version (format {}, this one reads {}): run the scenario again",
+                       magic[7], checkpoint_magic[7]));
   if (std::string(magic.data(), 8) != std::string(checkpoint_magic, 8)) r.fail("wrong file signature");
   const std::string toml = r.get_str();
   const std::string source = r.get_str();
@@ -361,7 +363,6 @@ std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const Ru
   sim->restore_counters(r.get<SimulationCounters>());
   const std::size_t n = sim->particles.size();
   sim->particles.for_each_field([&](auto& v) { r.get_vec(v, n); });
-  r.get_vec(sim->bonds.damage, sim->bonds.bars());
   if (r.get<std::uint64_t>() != sim->bodies.size()) r.fail("rigid body count does not match the scenario");
   for (auto& b : sim->bodies) {
     for (Vec3* v : {&b.position, &b.velocity, &b.angular_momentum, &b.force, &b.torque}) *v = r.get<Vec3>();

@@ -107,8 +107,8 @@ class Simulation {
   long steps() const { return c_.steps; }
   // Override the adaptive step (tests).
   void set_fixed_dt(double dt) { c_.fixed_dt = dt; c_.dt = dt; }
-  // Checkpoints: restoring every ParticleState array (forces and torques included), bonds.damage,
-  // bodies and these counters, then calling
+  // Checkpoints: restoring every ParticleState array (forces and torques included), the bodies
+  // and these counters, then calling
   // after_restore(), continues the run bit for bit (the neighbour list's content does not change
   // results: rows are sorted and pairs out of reach contribute nothing).
   const SimulationCounters& counters() const { return c_; }
