@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `weft resume RUN --end-time-us T` carries a finished but undecided run on to a later end time. The
 # extended run's summary and history equal those of one run straight to T (timing keys aside),
-# and the command refuses an end time that is not later, with exit code 2.
+# and the command refuses an end time that is not later, and a checkpoint of an older format,
+# with exit code 2.
 set -u
 weft="$1"
 tmp=$(mktemp -d)
@@ -15,5 +16,11 @@ grep -q '"outcome": "in_contact_at_end"' "$tmp/ext/summary.json" || { echo "FAIL
 "$weft" resume "$tmp/ext" --end-time-us 2 --quiet >/dev/null 2>"$tmp/err"; rc=$?
 [ $rc -eq 2 ] || { echo "FAIL: an earlier end time gave exit code $rc, not 2"; exit 1; }
 grep -q 'not later' "$tmp/err" || { echo "FAIL: no clear message: $(cat "$tmp/err")"; exit 1; }
+# A checkpoint of an earlier format (its signature's last character) is refused by name.
+cp -r "$tmp/ext" "$tmp/old"
+printf '2' | dd of="$tmp/old/checkpoint.bin" bs=1 seek=7 conv=notrunc 2>/dev/null
+"$weft" resume "$tmp/old" --end-time-us 6 --quiet >/dev/null 2>"$tmp/err"; rc=$?
+[ $rc -eq 2 ] || { echo "FAIL: an older checkpoint format gave exit code $rc, not 2"; exit 1; }
+grep -q 'format 2' "$tmp/err" || { echo "FAIL: the older format is not named: $(cat "$tmp/err")"; exit 1; }
 "$weft" resume "$tmp/ext" --end-time-us 6 --quiet >/dev/null || { echo "FAIL: resume --end-time-us"; exit 1; }
 same_run "$tmp/ref" "$tmp/ext" "extended run equals the run straight to the later end time" scenario.resolved.toml
