@@ -38,7 +38,11 @@ struct BondTable {
   // The bar's damage d_ij, the mean of its particles' (eq 4.31): what the bar law uses, computed
   // where it is needed (output) rather than stored per bar every step.
   double damage_of(std::size_t b, const std::vector<double>& particle_damage) const {
-    return 0.5 * (particle_damage[bi[b]] + particle_damage[bj[b]]);
+    return damage_of(particle_damage, bi[b], bj[b]);
+  }
+  // The same for the bar between particles i and j, where a loop has them at hand.
+  static double damage_of(const std::vector<double>& particle_damage, std::int32_t i, std::int32_t j) {
+    return 0.5 * (particle_damage[i] + particle_damage[j]);
   }
   bool bonded(std::int32_t i, std::int32_t j) const {
     for (std::int32_t k = offset[i]; k < offset[i + 1]; ++k)

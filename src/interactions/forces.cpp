@@ -719,7 +719,7 @@ void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {
   });
 }
 
-void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
+void compute_bar_forces(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
   const std::size_t nb = bonds.bars();
   if (s.bar_fx.size() != nb) s.resize_bars(nb);
   // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
@@ -742,7 +742,7 @@ void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPena
     const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
     const double l = norm(d);
     const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
-    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
+    const double dmg = BondTable::damage_of(p.damage, i, j);  // eq 4.31
     const double eps = TensionBar::strain(l, l0);          // eq 4.30
     const double T = TensionBar::tension(V0, E, dmg, l, l0);
     const Vec3 f = d * (l > 0 ? T / l : 0.0);              // on i; -f on j (T >= 0)
@@ -809,7 +809,7 @@ BarEnergies bar_energies(const ParticleState& p, const BondTable& bonds, const R
   for (std::size_t b = 0; b < nb; ++b) {
     const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
     const double l = norm(Vec3{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]});
-    const double dmg = 0.5 * (p.damage[i] + p.damage[j]);  // eq 4.31
+    const double dmg = BondTable::damage_of(p.damage, i, j);  // eq 4.31
     eb += TensionBar::energy(bonds.V0[b], bonds.E[b], dmg, l, bonds.l0[b]);
     er += penalty.energy(bonds.V0[b], bonds.mu[b], dmg, p.orientation(i), p.orientation(j));
   }

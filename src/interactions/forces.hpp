@@ -251,7 +251,7 @@ inline double friction_heat_of(const ParticleState& p, const NeighborList& nl, c
 // Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
 // released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2).
 // Pass B assigns (not adds) each particle's force, torque and stiffness, so it runs first.
-void compute_bar_forces(ParticleState& p, BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
+void compute_bar_forces(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
 // Once, after the bars exist: each particle's undamaged bar stiffness (s.bar_k, p.rot_stiffness).
 void init_bar_stiffness(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,
                         ForceScratch& s);
