@@ -230,7 +230,7 @@ void check_neighbor_list(double width, double thickness) {
     if (i % 3 == 1) pi.position = p.position(i - 1) + Vec3{0.012, 0, 0};  // bonded to i - 1 below
     // a hub bonded to six particles around it (more than the build holds in registers)
     if (i >= 602 && i <= 617 && i % 3 == 2) pi.position = p.position(599) + Vec3{0.002 * ((i - 599) / 3), 0.001, 0.0005};
-    if (i >= n - 40) pi.position = {0.3 + 0.05 * u(rng), 0.2 + 0.05 * u(rng), thickness + 0.02 * u(rng)};  // the body
+    if (i >= n - 40) pi.position = {0.3 + 0.1 * u(rng), 0.2 + 0.1 * u(rng), 0.5 * thickness - 0.02 + 0.04 * u(rng)};  // the body, in the sheet
     pi.velocity = i % 50 == 0 ? Vec3{0, 0, 0.4 + u(rng)} : Vec3{};  // fast fragments: wide skins
     pi.semi_axes = {0.01, 0.008, 0.006};
     pi.mass = 1e-5;
@@ -302,6 +302,27 @@ void check_neighbor_list(double width, double thickness) {
   EXPECT_GT(expected_pairs, 400u);   // the cloud is dense enough to test something
   EXPECT_GT(excluded_near, 50u);     // and the exclusions are exercised
   for (int i = 602; i <= 617; i += 3) EXPECT_FALSE(listed(599, i)) << "hub and its partner " << i;
+  // The body's rows (one body, its particles last) are assembled from the rows below them: the
+  // same list, slot for slot, as when every row is scanned.
+  std::size_t body_entries = 0;
+  for (int i = n - 40; i < n; ++i) body_entries += static_cast<std::size_t>(nl.count(i));
+  EXPECT_GT(body_entries, 15u) << body_entries;  // the body is in the sheet: its rows are exercised
+  NeighborList scanned;
+  scanned.skin = nl.skin;
+  scanned.horizon = nl.horizon;
+  scanned.assemble_body_rows = false;
+  scanned.build(p, bonds, reach);
+  ASSERT_EQ(scanned.slots(), nl.slots());
+  ASSERT_EQ(scanned.upper_pairs(), nl.upper_pairs());
+  EXPECT_EQ(scanned.longest_row(), nl.longest_row());
+  for (int i = 0; i < n; ++i) {
+    ASSERT_EQ(scanned.count(i), nl.count(i)) << "row " << i;
+    EXPECT_EQ(scanned.first_above(i), nl.first_above(i));
+    for (int k = 0; k < nl.count(i); ++k) {
+      EXPECT_EQ(scanned.row(i)[k], nl.row(i)[k]) << "row " << i << " entry " << k;
+      EXPECT_EQ(scanned.mirror(scanned.slot(i, k)), nl.mirror(nl.slot(i, k)));
+    }
+  }
 }
 }  // namespace
 

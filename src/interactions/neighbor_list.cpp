@@ -131,8 +131,14 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   xb_.resize(n); yb_.resize(n); zb_.resize(n); hb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
   const double h0 = 0.5 * skin;
-#pragma omp parallel for schedule(static) reduction(min : lx, ly) reduction(max : hx, hy, rmax)
+  // the first particle in a rigid body, the last one not, and the highest body
+  std::int64_t first_in_body = static_cast<std::int64_t>(n), last_free = -1, top_body = -1;
+#pragma omp parallel for schedule(static) reduction(min : lx, ly, first_in_body) reduction(max : hx, hy, rmax, last_free, top_body)
   for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t b = p.body[i];
+    first_in_body = std::min(first_in_body, b >= 0 ? static_cast<std::int64_t>(i) : static_cast<std::int64_t>(n));
+    last_free = std::max(last_free, b < 0 ? static_cast<std::int64_t>(i) : std::int64_t{-1});
+    top_body = std::max(top_body, b);
     lx = std::min(lx, p.x[i]); hx = std::max(hx, p.x[i]);
     ly = std::min(ly, p.y[i]); hy = std::max(hy, p.y[i]);
     const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
@@ -147,6 +153,12 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     rmax = std::max(rmax, reach[i] + h + 3.0 * kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
+  // Rows [0, nscan) are scanned. With one rigid body whose particles come last, a body particle's
+  // partners are all below it (its own body's pairs are excluded) and every one of them lists it:
+  // its row is those particles, in order, and is assembled from their rows below (the cut-off
+  // test and the exclusions are symmetric to the bit, so it is the row a scan would give).
+  const bool assembled = assemble_body_rows && top_body == 0 && last_free < first_in_body && first_in_body < static_cast<std::int64_t>(n);
+  const std::size_t nscan = assembled ? static_cast<std::size_t>(first_in_body) : n;
   // The search radius in the cut-off test, in single precision: the one value both rows of a pair
   // use for each particle, so j lists i exactly when i lists j.
   auto search_radius = [&](std::size_t i) { return static_cast<float>(reach[i] + hb_[i] + kSlack); };
@@ -198,6 +210,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   const int nthreads = omp_get_max_threads();
   if (static_cast<int>(thread_rows_.size()) < nthreads) thread_rows_.resize(nthreads);
   if (static_cast<int>(thread_chunks_.size()) < nthreads) thread_chunks_.resize(nthreads);
+  if (static_cast<int>(thread_tails_.size()) < nthreads) thread_tails_.resize(nthreads);
   const std::size_t nchunk = (n + kChunk - 1) / kChunk;
   chunk_start_.resize(nchunk);
   int longest = 0;
@@ -208,6 +221,9 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     std::vector<std::int32_t>& mine = thread_chunks_[t];
     mine.clear();
     if (mine.capacity() < nchunk) mine.reserve(nchunk);  // (kept between builds)
+    // how many of this thread's rows list each body particle (the assembled rows' lengths)
+    std::vector<std::int32_t>& tails = thread_tails_[t];
+    tails.assign(n - nscan, 0);  // (kept between builds: no allocation once sized)
     std::size_t used = 0;
     const float* sz = sz_.data();
     const Columns columns{sx_.data(), sy_.data(), sz_.data(), sr_.data(), cell_items_.data(), sfixed_.data(), sbody_.data()};
@@ -216,6 +232,11 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       mine.push_back(static_cast<std::int32_t>(ch));
       chunk_start_[ch] = used;
       for (std::size_t i = ch * kChunk, i_end = std::min(n, (ch + 1) * kChunk); i < i_end; ++i) {
+        if (i >= nscan) {  // assembled below
+          above_[i] = 0;
+          offset_[i + 1] = 0;
+          continue;
+        }
         const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
         const double ri = reach[i] + hb_[i], zi = p.z[i];
         const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
@@ -276,6 +297,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         std::sort(out, out + kept);
         // where the row's partners above i start (first_above), while the row is at hand
         above_[i] = static_cast<std::int32_t>(std::upper_bound(out, out + kept, static_cast<std::int32_t>(i)) - out);
+        // the body particles it lists: the row's tail
+        for (std::size_t k = kept; k > 0 && static_cast<std::size_t>(out[k - 1]) >= nscan; --k) ++tails[out[k - 1] - nscan];
         offset_[i + 1] = static_cast<std::int64_t>(kept);
         longest = std::max(longest, static_cast<int>(kept));
         used += kept;
@@ -284,6 +307,14 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
 #pragma omp barrier
 #pragma omp single
     {
+      // the assembled rows' lengths: all their partners are below them
+      for (std::size_t i = nscan; i < n; ++i) {
+        std::int32_t c = 0;
+        for (int q = 0; q < nthreads; ++q) c += thread_tails_[q][i - nscan];
+        offset_[i + 1] = c;
+        above_[i] = c;
+        longest = std::max(longest, static_cast<int>(c));
+      }
       // the row offsets, and the upper pairs' (each row's partners above its particle)
       for (std::size_t i = 0; i < n; ++i) {
         upper_offset_[i + 1] = upper_offset_[i] + static_cast<std::size_t>(offset_[i + 1] - above_[i]);
@@ -341,7 +372,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       const std::size_t j = static_cast<std::size_t>(upper_j_[u]);
       if (j < j0 || j >= j1) continue;
       const std::int32_t k = cursor[j]++;
-      if (k >= above_[j] || row(j)[k] != upper_i_[u]) { asymmetric = true; break; }
+      if (j >= nscan) list_[slot(j, k)] = upper_i_[u];  // an assembled row: k < above_[j] by its count
+      else if (k >= above_[j] || row(j)[k] != upper_i_[u]) { asymmetric = true; break; }
       const std::size_t a = upper_slot_[u], b = slot(j, k);
       mirror_[a] = static_cast<std::uint32_t>(b);
       mirror_[b] = static_cast<std::uint32_t>(a);

@@ -28,6 +28,11 @@ class NeighborList {
   static constexpr int kWholeRun = 48;  // three adjacent columns up to this many particles skip the z window
   double skin = 0.004;     // cm: the smallest skin, h_i >= skin / 2
   double horizon = 0.0;    // us: expected time between builds for the speed term (0: fixed skin)
+  // The rows of a rigid body's particles, when there is one body and its particles come last:
+  // assembled from the other particles' rows instead of scanned (a body's own pairs are
+  // excluded, so its particles' candidates are mostly its own, and the projectile's rows took
+  // 57 % of the scan on the benchmark's patch). false: every row scanned (the same rows).
+  bool assemble_body_rows = true;
 
   // reach[i]: the largest distance from particle i's centre to its surface (max semi-axis).
   void build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach);
@@ -85,11 +90,13 @@ class NeighborList {
   static constexpr std::size_t kChunk = 512;  // particles per chunk of the row scan
   std::vector<std::vector<std::int32_t>> thread_rows_;    // per-thread row buffers of one build
   std::vector<std::vector<std::int32_t>> thread_chunks_;  // the chunks each thread scanned
+  std::vector<std::vector<std::int32_t>> thread_tails_;   // per thread: the assembled rows' lengths from its chunks
   std::vector<std::size_t> chunk_start_;                  // where each chunk's rows start in its thread's buffer
   std::size_t thread_rows_bytes() const {
     std::size_t b = 0;
     for (const auto& v : thread_rows_) b += v.capacity() * sizeof(std::int32_t);
     for (const auto& v : thread_chunks_) b += v.capacity() * sizeof(std::int32_t);
+    for (const auto& v : thread_tails_) b += v.capacity() * sizeof(std::int32_t);
     b += chunk_start_.capacity() * sizeof(std::size_t);
     return b;
   }
