@@ -172,7 +172,12 @@ void Simulation::initialize() {
   const std::size_t n = particles.size();
   bonds.finalize(n);
   mobile_.assign(n, 0);
-  for (std::size_t i = 0; i < n; ++i) mobile_[i] = (!particles.fixed[i] && particles.body[i] < 0) ? 1 : 0;
+  mobile_end_ = fabric_end_ = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    mobile_[i] = (!particles.fixed[i] && particles.body[i] < 0) ? 1 : 0;
+    if (mobile_[i]) mobile_end_ = i + 1;
+    if (particles.kind[i] == static_cast<std::uint8_t>(ParticleKind::fabric)) fabric_end_ = i + 1;
+  }
   scratch.resize_particles(n);
   scratch.resize_bars(bonds.bars());
   for (std::size_t i = 0; i < n; ++i) {
@@ -240,6 +245,7 @@ void Simulation::compute_forces(PhaseClock* clock) {
   // Rigid bodies' particles turn with their body (friction's contact-point velocities).
   for (const auto& b : bodies) {
     const Vec3 w = b.angular_velocity_world();
+#pragma omp parallel for schedule(static)
     for (std::size_t i = b.first; i < b.first + b.count; ++i) {
       scratch.wx[i] = w.x; scratch.wy[i] = w.y; scratch.wz[i] = w.z;
     }
@@ -317,7 +323,7 @@ void Simulation::deposit_heat(PhaseClock* clock) {
 // step (eq 4.43).
 void Simulation::update_damage() {
   auto& p = particles;
-  const std::size_t n = p.size();
+  const std::size_t n = fabric_end_;  // (past it, no fabric: nothing to do)
   const double dt = c_.dt;
   // Each material's melt/char temperature, +inf where melt failure is off, from the current
   // materials and parameters (both may be changed between steps; no allocation once sized).
@@ -362,7 +368,7 @@ void Simulation::update_damage() {
 // Integrator: velocity Verlet for translation, split free-rotor for rotation.
 double Simulation::kick(double h) {
   auto& p = particles;
-  const std::size_t n = p.size();
+  const std::size_t n = mobile_end_;  // (past it, only fixed or rigid-body particles: the bodies' loop below)
   // Raw restrict pointers: stores to one array cannot alias another, so the compiler keeps the
   // array addresses in registers (the std::vector members could otherwise alias the stores).
   double* __restrict vx = p.vx.data(); double* __restrict vy = p.vy.data(); double* __restrict vz = p.vz.data();
@@ -439,7 +445,9 @@ double Simulation::kick(double h) {
 // drifts and turns by 0, which leaves it exactly where it is.
 void Simulation::kick_drift(double hk, double hd) {
   auto& p = particles;
-  const std::size_t n = p.size();
+  // Past mobile_end_ only fixed or rigid-body particles, which would kick, drift and turn by 0:
+  // sync_bodies places the bodies' particles, and compute_forces sets their angular velocities.
+  const std::size_t n = mobile_end_;
   double* __restrict x = p.x.data(); double* __restrict y = p.y.data(); double* __restrict z = p.z.data();
   double* __restrict vx = p.vx.data(); double* __restrict vy = p.vy.data(); double* __restrict vz = p.vz.data();
   double* __restrict qw = p.qw.data(); double* __restrict qx = p.qx.data();
@@ -508,6 +516,7 @@ void Simulation::sync_bodies() {
   for (auto& b : bodies) {
     const Mat3 R = rotation_matrix(b.orientation);
     const Vec3 w = b.angular_velocity_world();
+#pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < b.count; ++k) {
       const std::size_t i = b.first + k;
       const Vec3 r = R * b.offsets[k];

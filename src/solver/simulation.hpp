@@ -151,6 +151,10 @@ class Simulation {
   SimulationCounters c_;
   PhaseTimes times_;
   std::vector<std::uint8_t> mobile_;
+  // One past the last particle that moves on its own, and past the last fabric particle: the
+  // integrator's loops stop at the first, the damage loop at the second (the rigid bodies'
+  // particles come last, and a body carries its particles: a third of the benchmark patch's).
+  std::size_t mobile_end_ = 0, fabric_end_ = 0;
   std::vector<double> melt_temperature_;  // per material, set by update_damage (+inf: melt failure off)
   std::vector<std::uint8_t> leading_;  // projectile particles on the leading quarter
   bool state_finite_ = true;
