@@ -214,7 +214,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   const std::size_t nchunk = (n + kChunk - 1) / kChunk;
   chunk_start_.resize(nchunk);
   int longest = 0;
-#pragma omp parallel reduction(max : longest)
+  bool overrun = false;
+#pragma omp parallel reduction(max : longest) reduction(|| : overrun)
   {
     const int t = omp_get_thread_num();
     std::vector<std::int32_t>& buf = thread_rows_[t];
@@ -335,9 +336,12 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     }
     // Each chunk's rows into the list, and their upper pairs, from the thread's buffer.
     for (const std::int32_t ch : mine) {
-      const std::size_t i0 = static_cast<std::size_t>(ch) * kChunk, i1 = std::min(n, i0 + kChunk);
+      const std::size_t i0 = static_cast<std::size_t>(ch) * kChunk, i1 = std::min(nscan, i0 + kChunk);
+      if (i0 >= i1) continue;  // (only assembled rows: nothing in the buffer)
       const std::int32_t* from = buf.data() + chunk_start_[ch];
-      std::copy(from, from + (offset_[i1] - offset_[i0]), list_.begin() + offset_[i0]);
+      const std::size_t len = static_cast<std::size_t>(offset_[i1] - offset_[i0]);
+      if (chunk_start_[ch] + len > buf.size()) { overrun = true; continue; }  // (cannot happen: the scan wrote them)
+      std::copy(from, from + len, list_.begin() + offset_[i0]);
       for (std::size_t i = i0; i < i1; ++i) {
         const std::int32_t* r = from + (offset_[i] - offset_[i0]);
         std::size_t u = upper_offset_[i];
@@ -350,6 +354,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     }
   }
   longest_row_ = longest;
+  if (overrun) throw std::logic_error("neighbour list: a chunk's rows run past its thread's buffer");
   // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Rows are
   // sorted, so row j's partners below j are met in the upper pairs' order (ascending i): the k-th
   // upper pair that names j comes from row j's k-th entry. Each thread walks the upper pairs and
