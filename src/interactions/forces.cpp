@@ -760,30 +760,42 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     }
     s.bar_heat[b] = heat;
   }
-  // Pass B, per particle: gather its bars (each particle writes only itself).
+  // Pass B, per particle: gather its bars (each particle writes only itself), in two loops of
+  // fewer arrays each: forces and torques, then strain, heat and stiffness.
   const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
-    Vec3 f{}, t{};
-    double eps_sum = 0, heat = 0;
-    for (std::int32_t h = b0; h < b1; ++h) {
-      // (which end i is, from the half-bar itself: reading bi[b] was one more line per bar
-      // whose first particle is elsewhere)
-      const std::int32_t half = bonds.half_bar[h];
-      const std::int32_t b = BondTable::bar_of(half);
-      const double sign = BondTable::first_end(half) ? 1.0 : -1.0;
-      f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
-      t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
-      eps_sum += s.bar_strain[b];
-      heat += s.bar_heat[b];
+#pragma omp parallel
+  {
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
+      Vec3 f{}, t{};
+      for (std::int32_t h = b0; h < b1; ++h) {
+        // (which end i is, from the half-bar itself: reading bi[b] was one more line per bar
+        // whose first particle is elsewhere)
+        const std::int32_t half = bonds.half_bar[h];
+        const std::int32_t b = BondTable::bar_of(half);
+        const double sign = BondTable::first_end(half) ? 1.0 : -1.0;
+        f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
+        t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
+      }
+      if (p.fixed[i]) f = t = Vec3{};
+      p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
+      p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
     }
-    if (p.fixed[i]) f = t = Vec3{};
-    p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
-    p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
-    p.stiffness[i] = s.bar_k[i];
-    p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
-    s.heat_damage[i] = heat;
+    // (the same static split: each thread's particles as above)
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
+      double eps_sum = 0, heat = 0;
+      for (std::int32_t h = b0; h < b1; ++h) {
+        const std::int32_t b = BondTable::bar_of(bonds.half_bar[h]);
+        eps_sum += s.bar_strain[b];
+        heat += s.bar_heat[b];
+      }
+      p.stiffness[i] = s.bar_k[i];
+      p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
+      s.heat_damage[i] = heat;
+    }
   }
 }
 
