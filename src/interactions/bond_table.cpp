@@ -19,6 +19,8 @@ void BondTable::finalize(std::size_t n) {
     half_partner[fill[bi[b]]] = bj[b]; half_bar[fill[bi[b]]++] = static_cast<std::int32_t>(b);
     half_partner[fill[bj[b]]] = bi[b]; half_bar[fill[bj[b]]++] = ~static_cast<std::int32_t>(b);
   }
+  bonded_end = n;
+  while (bonded_end > 0 && offset[bonded_end] == offset[bonded_end - 1]) --bonded_end;
 }
 
 void BondTable::sort_by_particle() {

@@ -17,6 +17,9 @@ struct BondTable {
   // as b where i is its first particle bi[b] and as ~b (negative) where i is bj[b], so a gather
   // knows which end it is without reading bi[b] (bar_of, first_end)
   std::vector<std::int32_t> offset, half_partner, half_bar;
+  // One past the last particle with a bar (finalize): past it, none has one (a rigid body's
+  // particles come last).
+  std::size_t bonded_end = 0;
   static constexpr std::int32_t bar_of(std::int32_t half) { return half >= 0 ? half : ~half; }
   static constexpr bool first_end(std::int32_t half) { return half >= 0; }
 

@@ -761,10 +761,17 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     s.bar_heat[b] = heat;
   }
   // Pass B, per particle: gather its bars (each particle writes only itself), in two loops of
-  // fewer arrays each: forces and torques, then strain, heat and stiffness.
-  const std::size_t n = p.size();
+  // fewer arrays each: forces and torques, then strain, heat and stiffness. The particles past
+  // the last one with a bar (a rigid body's) get what their gather would give, in plain fills.
+  const std::size_t n = std::min(p.size(), bonds.bonded_end);
 #pragma omp parallel
   {
+    for (std::vector<double>* a : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz, &p.avg_strain, &s.heat_damage}) {
+#pragma omp for schedule(static) nowait
+      for (std::size_t i = n; i < p.size(); ++i) (*a)[i] = 0.0;
+    }
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = n; i < p.size(); ++i) p.stiffness[i] = s.bar_k[i];
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < n; ++i) {
       const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
