@@ -514,16 +514,26 @@ void Simulation::kick_drift(double hk, double hd) {
 void Simulation::sync_bodies() {
   auto& p = particles;
   for (auto& b : bodies) {
+    // (local copies and restrict pointers, so the loop vectorises: through b and the vectors the
+    // compiler saw possible aliasing)
     const Mat3 R = rotation_matrix(b.orientation);
-    const Vec3 w = b.angular_velocity_world();
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < b.count; ++k) {
-      const std::size_t i = b.first + k;
-      const Vec3 r = R * b.offsets[k];
-      const Vec3 v = b.velocity + cross(w, r);
-      p.x[i] = b.position.x + r.x; p.y[i] = b.position.y + r.y; p.z[i] = b.position.z + r.z;
-      p.vx[i] = v.x; p.vy[i] = v.y; p.vz[i] = v.z;
-      p.qw[i] = b.orientation.w; p.qx[i] = b.orientation.x; p.qy[i] = b.orientation.y; p.qz[i] = b.orientation.z;
+    const Vec3 w = b.angular_velocity_world(), c = b.position, V = b.velocity;
+    const Quat q = b.orientation;
+    const Vec3* __restrict off = b.offsets.data();
+    double* __restrict x = p.x.data() + b.first; double* __restrict y = p.y.data() + b.first;
+    double* __restrict z = p.z.data() + b.first;
+    double* __restrict vx = p.vx.data() + b.first; double* __restrict vy = p.vy.data() + b.first;
+    double* __restrict vz = p.vz.data() + b.first;
+    double* __restrict qw = p.qw.data() + b.first; double* __restrict qx = p.qx.data() + b.first;
+    double* __restrict qy = p.qy.data() + b.first; double* __restrict qz = p.qz.data() + b.first;
+    const std::size_t count = b.count;
+#pragma omp parallel for simd schedule(static)
+    for (std::size_t k = 0; k < count; ++k) {
+      const Vec3 r = R * off[k];
+      const Vec3 v = V + cross(w, r);
+      x[k] = c.x + r.x; y[k] = c.y + r.y; z[k] = c.z + r.z;
+      vx[k] = v.x; vy[k] = v.y; vz[k] = v.z;
+      qw[k] = q.w; qx[k] = q.x; qy[k] = q.y; qz[k] = q.z;
     }
   }
 }
