@@ -426,10 +426,13 @@ double Simulation::kick(double h) {
     ke += 2.0 * b.kinetic_translational();
     // Its particles move with it: v(n+1) and omega(n+1) for the friction heat (sync_bodies sets
     // them again after the next drift).
-    const Vec3 W = b.angular_velocity_world();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = b.first; i < b.first + b.count; ++i) {
-      const Vec3 v = b.velocity + cross(W, p.position(i) - b.position);
+    const Vec3 W = b.angular_velocity_world(), V = b.velocity, c = b.position;
+    const double* __restrict x = p.x.data(); const double* __restrict y = p.y.data();
+    const double* __restrict z = p.z.data();
+    const std::size_t first = b.first, last = b.first + b.count;  // (locals: the loop vectorises)
+#pragma omp parallel for simd schedule(static)
+    for (std::size_t i = first; i < last; ++i) {
+      const Vec3 v = V + cross(W, Vec3{x[i], y[i], z[i]} - c);
       vx[i] = v.x; vy[i] = v.y; vz[i] = v.z;
       wx[i] = W.x; wy[i] = W.y; wz[i] = W.z;
     }
