@@ -290,8 +290,13 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   // process, alternating per step: heat 12.7-13.9 -> 11.4-12.4 ns per particle-step (the same
   // fetch in contact pass 2's gather made that pass 1-2 ns slower, and was left out).
   constexpr std::size_t kAhead = 16;
-#pragma omp parallel for schedule(static) reduction(+ : hd, hv, hf)
-  for (std::size_t i = 0; i < n; ++i) {
+  // Each thread a contiguous range balanced by the listed pairs (NeighborList::share), not an
+  // equal count: a rigid body's particles come last and most take little here (a third of the
+  // benchmark patch's particles, and the thread that had them waited for the other).
+#pragma omp parallel reduction(+ : hd, hv, hf)
+  {
+  const auto [i0, i1] = neighbors.share(omp_get_thread_num(), omp_get_num_threads());
+  for (std::size_t i = i0; i < i1; ++i) {
     if (i + kAhead < n && scratch.pair_count[i + kAhead] > 0) {
       const ForceScratch::PairRecord& r = scratch.pair(neighbors, i + kAhead, 0);
       __builtin_prefetch(&r.i);
@@ -310,6 +315,7 @@ void Simulation::deposit_heat(PhaseClock* clock) {
       const Material& m = materials[p.material[i]];
       p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
     }
+  }
   }
   c_.dissipated_damage += hd;
   c_.dissipated_viscous += hv;
