@@ -311,7 +311,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       // the assembled rows' lengths: all their partners are below them
       for (std::size_t i = nscan; i < n; ++i) {
         std::int32_t c = 0;
-        for (int q = 0; q < nthreads; ++q) c += thread_tails_[q][i - nscan];
+        for (int q = 0; q < omp_get_num_threads(); ++q) c += thread_tails_[q][i - nscan];  // (this build's team)
         offset_[i + 1] = c;
         above_[i] = c;
         longest = std::max(longest, static_cast<int>(c));
@@ -377,8 +377,9 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       const std::size_t j = static_cast<std::size_t>(upper_j_[u]);
       if (j < j0 || j >= j1) continue;
       const std::int32_t k = cursor[j]++;
-      if (j >= nscan) list_[slot(j, k)] = upper_i_[u];  // an assembled row: k < above_[j] by its count
-      else if (k >= above_[j] || row(j)[k] != upper_i_[u]) { asymmetric = true; break; }
+      if (k >= above_[j]) { asymmetric = true; break; }
+      if (j >= nscan) list_[slot(j, k)] = upper_i_[u];  // an assembled row
+      else if (row(j)[k] != upper_i_[u]) { asymmetric = true; break; }
       const std::size_t a = upper_slot_[u], b = slot(j, k);
       mirror_[a] = static_cast<std::uint32_t>(b);
       mirror_[b] = static_cast<std::uint32_t>(a);
