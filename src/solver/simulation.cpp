@@ -295,27 +295,27 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   // benchmark patch's particles, and the thread that had them waited for the other).
 #pragma omp parallel reduction(+ : hd, hv, hf)
   {
-  const auto [i0, i1] = neighbors.share(omp_get_thread_num(), omp_get_num_threads());
-  for (std::size_t i = i0; i < i1; ++i) {
-    if (i + kAhead < n && scratch.pair_count[i + kAhead] > 0) {
-      const ForceScratch::PairRecord& r = scratch.pair(neighbors, i + kAhead, 0);
-      __builtin_prefetch(&r.i);
-      __builtin_prefetch(&r.friction_heat);
+    const auto [i0, i1] = neighbors.share(omp_get_thread_num(), omp_get_num_threads());
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (i + kAhead < n && scratch.pair_count[i + kAhead] > 0) {
+        const ForceScratch::PairRecord& r = scratch.pair(neighbors, i + kAhead, 0);
+        __builtin_prefetch(&r.i);
+        __builtin_prefetch(&r.friction_heat);
+      }
+      const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, i) : 0.0;
+      const double q = scratch.heat_damage[i] + scratch.heat_viscous[i] + friction +
+                       scratch.heat_conduction[i];  // conducted heat moves between particles (eq 4.47)
+      hd += scratch.heat_damage[i];
+      hv += scratch.heat_viscous[i];
+      hf += friction;
+      if (q != 0) {
+        scratch.eos_current[i] = 0;  // the pressure follows the energy at the next update
+        p.internal_energy[i] += q;
+        p.heat[i] += q;
+        const Material& m = materials[p.material[i]];
+        p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
+      }
     }
-    const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, i) : 0.0;
-    const double q = scratch.heat_damage[i] + scratch.heat_viscous[i] + friction +
-                     scratch.heat_conduction[i];  // conducted heat moves between particles (eq 4.47)
-    hd += scratch.heat_damage[i];
-    hv += scratch.heat_viscous[i];
-    hf += friction;
-    if (q != 0) {
-      scratch.eos_current[i] = 0;  // the pressure follows the energy at the next update
-      p.internal_energy[i] += q;
-      p.heat[i] += q;
-      const Material& m = materials[p.material[i]];
-      p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
-    }
-  }
   }
   c_.dissipated_damage += hd;
   c_.dissipated_viscous += hv;
