@@ -46,23 +46,28 @@ struct ForceScratch {
   // its negative). Only about a third of the listed pairs touch, so the records live in per-thread
   // arenas (one per share of the rows, NeighborList::share, filled by whichever thread takes it).
   struct PairRecord {
+    // (in the order the gathers read them: the pair and its heats first, then its force and
+    // torques, so the per-particle gathers of pass 2 and of the heat, whose records are anywhere
+    // in memory, touch the fewest cache lines; the rest is read in record order)
     std::int32_t i, j;        // the pair, i < j
-    // pass 1 (compute_overlaps): the overlap and its gradients
+    // Single precision where the value is only summed into a per-particle total: both particles
+    // read the same rounded value, so the pair's shares stay exactly balanced.
+    float friction_heat;      // the friction's dissipation this step (compute_friction_heat; 0: none)
+    float kc;                 // contact stiffness (the time step bound)
+    float heat;               // viscous heat of the pair this step
+    float conducted;          // heat conducted from j to i this step
+    // pass 1 (compute_overlaps): the overlap and its lens
     double ov;                // overlap volume (> 0)
-    double area, reff;        // contact (lens) area and its radius
-    double gx, gy, gz;        // dO/dc_j
-    double ttix, ttiy, ttiz;  // dO/dtheta_i
-    double ttjx, ttjy, ttjz;  // dO/dtheta_j
+    double area;              // contact (lens) area
     // pass 2 (compute_contact_forces): what the pair does this step
     double fx, fy, fz;        // force on i (on j: minus it)
     double tix, tiy, tiz;     // torque on i
     double tjx, tjy, tjz;     // torque on j
-    // Single precision where the value is only summed into a per-particle total: both particles
-    // read the same rounded value, so the pair's shares stay exactly balanced.
-    float kc;                 // contact stiffness (the time step bound)
-    float heat;               // viscous heat of the pair this step
-    float conducted;          // heat conducted from j to i this step
-    float friction_heat;      // the friction's dissipation this step (compute_friction_heat; 0: none)
+    // pass 1: the lens's radius and the overlap's gradients, for pass 2
+    double reff;              // contact (lens) radius
+    double gx, gy, gz;        // dO/dc_j
+    double ttix, ttiy, ttiz;  // dO/dtheta_i
+    double ttjx, ttjy, ttjz;  // dO/dtheta_j
     float rdi, rdj;           // directional radii of i and j (they place the contact point)
     float frx, fry, frz;      // the friction force on i (0: none), for its heat
     float nx, ny, nz;         // with it, where it acts: the unit line of centres i -> j and the
