@@ -212,10 +212,12 @@ TEST_F(ClusterTest, ViscosityDissipatesOnlyInCompression) {
   EXPECT_EQ(heat, 0);
 }
 
-// The Verlet list against brute force on a random cloud: particles at rest and a few fast ones
-// (wider skins), fixed particles, a rigid body and bars. Every pair closer than the two search
-// radii is listed, nothing much farther is, the excluded pairs are not, the rows are sorted and
-// symmetric, and each slot's mirror names the same pair from the partner's row.
+// The Verlet list against brute force on a random cloud: particles at rest, a few fast ones and a
+// few moving every which way (wide margins against the others, none between two that move
+// together), fixed particles, a rigid body and bars. Every pair whose mid-horizon positions are
+// closer than the two search radii plus their relative travel over half the horizon is listed,
+// nothing much farther is, the excluded pairs are not, the rows are sorted and symmetric, and
+// each slot's mirror names the same pair from the partner's row.
 namespace {
 // A sheet of the given extent: thin and wide (short columns, three taken whole as one run), or
 // thick (long columns, a z window per column).
@@ -231,7 +233,9 @@ void check_neighbor_list(double width, double thickness) {
     // a hub bonded to six particles around it (more than the build holds in registers)
     if (i >= 602 && i <= 617 && i % 3 == 2) pi.position = p.position(599) + Vec3{0.002 * ((i - 599) / 3), 0.001, 0.0005};
     if (i >= n - 40) pi.position = {0.3 + 0.1 * u(rng), 0.2 + 0.1 * u(rng), 0.5 * thickness - 0.02 + 0.04 * u(rng)};  // the body, in the sheet
-    pi.velocity = i % 50 == 0 ? Vec3{0, 0, 0.4 + u(rng)} : Vec3{};  // fast fragments: wide skins
+    pi.velocity = i % 50 == 0 ? Vec3{0, 0, 0.4 + u(rng)} : Vec3{};  // fast fragments: wide margins
+    if (i % 50 == 7) pi.velocity = {0.6 * u(rng) - 0.3, 0.6 * u(rng) - 0.3, 0.6 * u(rng) - 0.3};
+    if (i >= n - 40) pi.velocity = {0.1, 0.0, 0.3};  // the body: one velocity
     pi.semi_axes = {0.01, 0.008, 0.006};
     pi.mass = 1e-5;
     pi.fixed = i % 97 == 0 || i % 97 == 1;
@@ -243,19 +247,19 @@ void check_neighbor_list(double width, double thickness) {
   for (int i = 602; i <= 617; i += 3) bonds.add(599, i, 0.01, 1e-6, 1, 1);
   bonds.finalize(n);
   // particles at rest that a force is setting in motion: their skins grow with the acceleration
-  for (int i = 25; i < n - 40; i += 50) p.fz[i] = (10.0 + 40.0 * u(rng)) * p.mass[i];
+  for (int i = 25; i < n - 40; i += 50) p.fz[i] = (10.0 + 190.0 * u(rng)) * p.mass[i];
   std::vector<double> reach(n);
   for (int i = 0; i < n; ++i) reach[i] = std::max({p.ax[i], p.ay[i], p.az[i]});
   NeighborList nl;
   nl.skin = 0.004;
-  nl.horizon = 0.02;  // us: the fast particles' half-skin reaches its cap of 10 x skin / 2
+  nl.horizon = 0.02;  // us: the fastest-accelerating particles' half-skins reach their cap of 5 skin
   nl.build(p, bonds, reach);
+  const double T = nl.horizon;
   auto half_skin = [&](int i) {
-    const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
     const double accel = std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]) * p.inv_mass[i];
-    const double T = nl.horizon;
-    return std::max(0.5 * nl.skin, std::min(speed * T + 0.5 * accel * T * T, 5.0 * nl.skin));
+    return std::max(0.5 * nl.skin, std::min(0.5 * accel * T * T, 5.0 * nl.skin));
   };
+  auto mid = [&](int i) { return p.position(i) + p.velocity(i) * (0.5 * T); };  // where each would be at T / 2
   auto excluded = [&](int i, int j) {
     return (p.fixed[i] && p.fixed[j]) || (p.body[i] >= 0 && p.body[i] == p.body[j]) || bonds.bonded(i, j);
   };
@@ -269,8 +273,9 @@ void check_neighbor_list(double width, double thickness) {
     ASSERT_TRUE(std::is_sorted(r, r + nl.count(i)));
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
-      const double d = norm(p.position(i) - p.position(j));
-      const double cut = reach[i] + reach[j] + half_skin(i) + half_skin(j);
+      const double d = norm(mid(i) - mid(j));
+      const Vec3 dv = p.velocity(i) - p.velocity(j);
+      const double cut = reach[i] + reach[j] + half_skin(i) + half_skin(j) + 0.5 * T * (std::abs(dv.x) + std::abs(dv.y) + std::abs(dv.z));
       if (excluded(i, j)) {
         excluded_near += d < cut;
         EXPECT_FALSE(listed(i, j)) << i << " " << j;
@@ -328,6 +333,95 @@ void check_neighbor_list(double width, double thickness) {
 
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThinSheet) { check_neighbor_list(1.2, 0.03); }
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThickStack) { check_neighbor_list(0.6, 0.6); }
+
+// The list's promise over time: particles at rest, moving together, moving every which way, under
+// constant accelerations and given sudden kicks (then, in a second half, at constant velocities
+// only), moved step by step; whenever needs_rebuild says so the list is built again, and at every
+// step every pair within contact reach (the sum of the two reaches) is listed. Both ends of a
+// list's life occur: a particle straying from its predicted path, and the horizon (the only end
+// in the second half, where every path is exact and pairs still close in on each other).
+TEST(NeighborList, NoPairComesIntoReachUnlistedBetweenBuilds) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  ParticleState p;
+  const int n = 500;
+  for (int i = 0; i < n; ++i) {
+    ParticleInit pi;
+    pi.position = {0.25 * u(rng), 0.25 * u(rng), 0.08 * u(rng)};
+    const int group = i % 3;
+    if (group == 1) pi.velocity = {0.3, 0.0, 0.05};  // moving together
+    if (group == 2) pi.velocity = {0.4 * u(rng) - 0.2, 0.4 * u(rng) - 0.2, 0.4 * u(rng) - 0.2};
+    pi.semi_axes = {0.01, 0.008, 0.006};
+    pi.mass = 1e-5;
+    p.add(pi);
+  }
+  BondTable bonds;
+  bonds.finalize(n);
+  std::vector<double> reach(n);
+  for (int i = 0; i < n; ++i) reach[i] = std::max({p.ax[i], p.ay[i], p.az[i]});
+  std::vector<Vec3> accel(n);
+  for (int i = 0; i < n; i += 4) accel[i] = {40.0 * u(rng) - 20.0, 40.0 * u(rng) - 20.0, 40.0 * u(rng) - 20.0};
+  auto set_forces = [&] {
+    for (int i = 0; i < n; ++i) { p.fx[i] = accel[i].x * p.mass[i]; p.fy[i] = accel[i].y * p.mass[i]; p.fz[i] = accel[i].z * p.mass[i]; }
+  };
+  set_forces();
+  NeighborList nl;
+  nl.skin = 0.004;
+  nl.horizon = 0.03;  // us
+  const double dt = 0.001;
+  double t = 0, built = 0;
+  nl.build(p, bonds, reach, t);
+  int builds_at_horizon = 0, builds_early = 0, in_reach = 0;
+  for (int step = 0; step < 400; ++step) {
+    // the second half: no accelerations, no kicks, so only the horizon ends a list's life
+    if (step == 200) {
+      for (auto& a : accel) a = Vec3{};
+      set_forces();
+    }
+    for (int i = 0; i < n; ++i) {  // constant acceleration over the step, and now and then a kick
+      p.x[i] += dt * p.vx[i] + 0.5 * dt * dt * accel[i].x;
+      p.y[i] += dt * p.vy[i] + 0.5 * dt * dt * accel[i].y;
+      p.z[i] += dt * p.vz[i] + 0.5 * dt * dt * accel[i].z;
+      p.vx[i] += dt * accel[i].x; p.vy[i] += dt * accel[i].y; p.vz[i] += dt * accel[i].z;
+      if (step < 200 && u(rng) < 0.0001) { p.vx[i] += 0.2 * u(rng) - 0.1; p.vy[i] += 0.2 * u(rng) - 0.1; p.vz[i] += 0.2 * u(rng) - 0.1; }
+    }
+    t += dt;
+    if (nl.needs_rebuild(p, t)) {
+      (t - built >= nl.horizon - 1e-12 ? builds_at_horizon : builds_early) += 1;
+      nl.build(p, bonds, reach, t);
+      built = t;
+    }
+    for (int i = 0; i < n; ++i) {
+      const std::int32_t* r = nl.row(i);
+      for (int j = i + 1; j < n; ++j) {
+        if (norm(p.position(i) - p.position(j)) >= reach[i] + reach[j]) continue;
+        ++in_reach;
+        ASSERT_TRUE(std::binary_search(r, r + nl.count(i), j)) << "step " << step << ": pair " << i << " " << j;
+      }
+    }
+  }
+  EXPECT_GT(in_reach, 20000);  // the cloud is dense enough to test something
+  EXPECT_GT(builds_at_horizon, 3);
+  EXPECT_GT(builds_early, 3);
+  // Particles that move together need no margin for it: the same cloud, all moving at one
+  // velocity, lists exactly the pairs of the cloud at rest.
+  ParticleState rest = p, moving = p;
+  for (int i = 0; i < n; ++i) {
+    rest.vx[i] = rest.vy[i] = rest.vz[i] = 0;
+    moving.vx[i] = 0.3; moving.vy[i] = -0.1; moving.vz[i] = 0.2;
+    rest.fx[i] = rest.fy[i] = rest.fz[i] = moving.fx[i] = moving.fy[i] = moving.fz[i] = 0;
+    // (the moving cloud's mid-horizon positions are the resting one's shifted: start it back by
+    // half the horizon's travel, so both are tested at the same relative positions)
+    moving.x[i] -= 0.5 * nl.horizon * 0.3; moving.y[i] += 0.5 * nl.horizon * 0.1; moving.z[i] -= 0.5 * nl.horizon * 0.2;
+  }
+  NeighborList a, b;
+  a.skin = b.skin = nl.skin;
+  a.horizon = b.horizon = nl.horizon;
+  a.build(rest, bonds, reach, 0.0);
+  b.build(moving, bonds, reach, 0.0);
+  EXPECT_GT(a.pairs(), 400u);
+  EXPECT_NEAR(static_cast<double>(b.pairs()), static_cast<double>(a.pairs()), 0.01 * static_cast<double>(a.pairs()));
+}
 
 // The overlap pass stages its pairs and computes them in a vectorised loop (forces.cpp,
 // overlap_block): every pair that overlaps must get a record, and each record must hold what the

@@ -13,29 +13,32 @@
 namespace weft {
 
 namespace {
-// The particle whose row is searched: where it is, its search radius, and what excludes a pair
-// with it (itself, another fixed particle when it is fixed, its own rigid body, its bonded
-// partners, up to kHeld of them).
+// The particle whose row is searched: where it is (at mid-horizon), its velocity at the build,
+// its search radius, and what excludes a pair with it (itself, another fixed particle when it is
+// fixed, its own rigid body, its bonded partners, up to kHeld of them).
 struct Searcher {
   static constexpr int kHeld = 4;
-  double x, y, z, r;
+  double x, y, z, r, vx, vy, vz;
   std::int32_t self;
   std::int32_t fixed;  // 1 or 0
   std::int32_t body;   // -1: none
   std::int32_t partner[kHeld];  // -1: none
 };
-// The cell list's particles in column order: single-precision positions and search radii, and
-// the particle, its fixed flag and its rigid body at each place.
+// The cell list's particles in column order: single-precision mid-horizon positions, search
+// radii and velocities, and the particle, its fixed flag and its rigid body at each place; half:
+// half the list's horizon (us).
 struct Columns {
-  const float *x, *y, *z, *r;
+  const float *x, *y, *z, *r, *vx, *vy, *vz;
+  double half;
   const std::int32_t* id;
   const std::uint8_t* fixed;
   const std::int32_t* body;
 };
 // Appends to out[cnt..] the particles at places [k0, k1) within the cut-off of s,
-// |c_k - c_s|^2 <= (r_s + r_k)^2 from single-precision copies (so the test of (i, j) and that of
-// (j, i) are the same operations on the same numbers), that no exclusion applies to. Returns the
-// new count. out needs 8 entries of room past the count.
+//   |m_k - m_s| <= r_s + r_k + (T/2) |v_k - v_s|_1
+// (m: positions at mid-horizon, NeighborList::build), from single-precision copies (so the test of
+// (i, j) and that of (j, i) are the same operations on the same numbers), that no exclusion
+// applies to. Returns the new count. out needs 8 entries of room past the count.
 inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t k0, std::int32_t k1,
                               std::int32_t* out, std::size_t cnt) {
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
@@ -43,7 +46,11 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
   // compressed into out. The last, partial group is masked, so every place takes the same
   // instructions. (The exclusions in a scalar loop over the passing places cost 115 of the
   // scan's 362 cycles per particle.)
+  // (The relative velocity behind a first test against the particles' own travels, which bound
+  // the pair's from above, made builds 12 % slower: the test's branch mispredicted.)
   const __m512d X = _mm512_set1_pd(s.x), Y = _mm512_set1_pd(s.y), Z = _mm512_set1_pd(s.z), R = _mm512_set1_pd(s.r);
+  const __m512d VX = _mm512_set1_pd(s.vx), VY = _mm512_set1_pd(s.vy), VZ = _mm512_set1_pd(s.vz);
+  const __m512d HALF = _mm512_set1_pd(c.half);
   const __m256i self = _mm256_set1_epi32(s.self), body = _mm256_set1_epi32(s.body);
   const __m256i p0 = _mm256_set1_epi32(s.partner[0]), p1 = _mm256_set1_epi32(s.partner[1]);
   const __m256i p2 = _mm256_set1_epi32(s.partner[2]), p3 = _mm256_set1_epi32(s.partner[3]);
@@ -55,8 +62,12 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
     const __m512d dx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.x + k)), X);
     const __m512d dy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.y + k)), Y);
     const __m512d dz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.z + k)), Z);
-    const __m512d cut = _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.r + k)), R);
     const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+    const __m512d dvx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.vx + k)), VX);
+    const __m512d dvy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.vy + k)), VY);
+    const __m512d dvz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.vz + k)), VZ);
+    const __m512d dv = _mm512_add_pd(_mm512_add_pd(_mm512_abs_pd(dvx), _mm512_abs_pd(dvy)), _mm512_abs_pd(dvz));
+    const __m512d cut = _mm512_fmadd_pd(HALF, dv, _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.r + k)), R));
     const __mmask8 pass = _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LE_OQ);
     const __m256i id = _mm256_maskz_loadu_epi32(m, c.id + k);
     const __m256i fx = _mm256_cvtepu8_epi32(_mm_maskz_loadu_epi8(m, c.fixed + k));
@@ -73,7 +84,8 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
   // branch-free: write every candidate, advance only past those within reach and not excluded
   for (std::int32_t k = k0; k < k1; ++k) {
     const double rx = c.x[k] - s.x, ry = c.y[k] - s.y, rz = c.z[k] - s.z;
-    const double cut = s.r + static_cast<double>(c.r[k]);
+    const double dv = std::abs(c.vx[k] - s.vx) + std::abs(c.vy[k] - s.vy) + std::abs(c.vz[k] - s.vz);
+    const double cut = (static_cast<double>(c.r[k]) + s.r) + c.half * dv;
     const std::int32_t j = c.id[k];
     bool excluded = (j == s.self) | ((s.fixed != 0) & (c.fixed[k] != 0)) | ((s.body >= 0) & (c.body[k] == s.body));
     for (int q = 0; q < Searcher::kHeld; ++q) excluded |= j == s.partner[q];
@@ -93,7 +105,7 @@ std::size_t NeighborList::bytes() const {
   return (list_.capacity() + mirror_.capacity() + above_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity() + upper_i_.capacity() + upper_j_.capacity() + upper_slot_.capacity()) * sizeof(std::int32_t) +
          (offset_.capacity() + upper_offset_.capacity()) * sizeof(std::int64_t) +
-         (xb_.capacity() * 4 + sx_.capacity() * 4) * sizeof(float) + sfixed_.capacity() +
+         (xb_.capacity() * 7 + sx_.capacity() * 7) * sizeof(float) + sfixed_.capacity() +
          sbody_.capacity() * sizeof(std::int32_t) + thread_rows_bytes();
 }
 
@@ -112,25 +124,39 @@ std::size_t NeighborList::split(int t, int nt) const {
   return lo;
 }
 
-bool NeighborList::needs_rebuild(const ParticleState& p) const {
+bool NeighborList::needs_rebuild(const ParticleState& p, double now) const {
   const std::size_t n = p.size();
   if (xb_.size() != n) return true;
+  const double since = now - built_at_;
+  if (horizon_ > 0 && since >= horizon_) return true;  // past the horizon the prediction vouches for nothing
+  const double ahead = since - 0.5 * horizon_;  // time from mid-horizon (negative before it)
   int flag = 0;
 #pragma omp parallel for reduction(| : flag) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p.x[i] - xb_[i], dy = p.y[i] - yb_[i], dz = p.z[i] - zb_[i];
+    // away from where its velocity at the build would have taken it
+    const double dx = p.x[i] - (xb_[i] + vxb_[i] * ahead), dy = p.y[i] - (yb_[i] + vyb_[i] * ahead);
+    const double dz = p.z[i] - (zb_[i] + vzb_[i] * ahead);
     const double h = static_cast<double>(hb_[i]) - kSlack;
     if (dx * dx + dy * dy + dz * dz > h * h) flag |= 1;
   }
   return flag != 0;
 }
 
-void NeighborList::build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach) {
+void NeighborList::build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach, double now) {
   const std::size_t n = p.size();
   ++builds_;
+  built_at_ = now;
+  horizon_ = horizon;
+  const double T = horizon, half = 0.5 * horizon;
   xb_.resize(n); yb_.resize(n); zb_.resize(n); hb_.resize(n);
+  vxb_.resize(n); vyb_.resize(n); vzb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
   const double h0 = 0.5 * skin;
+  // |v|_1 at the build, from the single-precision copy (what the cut-off test sees)
+  auto speed_l1 = [&](std::size_t i) {
+    return std::abs(static_cast<double>(vxb_[i])) + std::abs(static_cast<double>(vyb_[i])) +
+           std::abs(static_cast<double>(vzb_[i]));
+  };
   // the first particle in a rigid body, the last one not, and the highest body
   std::int64_t first_in_body = static_cast<std::int64_t>(n), last_free = -1, top_body = -1;
 #pragma omp parallel for schedule(static) reduction(min : lx, ly, first_in_body) reduction(max : hx, hy, rmax, last_free, top_body)
@@ -139,18 +165,25 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     first_in_body = std::min(first_in_body, b >= 0 ? static_cast<std::int64_t>(i) : static_cast<std::int64_t>(n));
     last_free = std::max(last_free, b < 0 ? static_cast<std::int64_t>(i) : std::int64_t{-1});
     top_body = std::max(top_body, b);
-    lx = std::min(lx, p.x[i]); hx = std::max(hx, p.x[i]);
-    ly = std::min(ly, p.y[i]); hy = std::max(hy, p.y[i]);
-    const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-    // where it will be in `horizon` at its last step's acceleration (a particle the stress wave
-    // is setting in motion, at rest now, travels its half-skin in a few steps otherwise)
+    // Its predicted path: where it is at mid-horizon at its velocity now, and that velocity.
+    xb_[i] = static_cast<float>(p.x[i] + half * p.vx[i]);
+    yb_[i] = static_cast<float>(p.y[i] + half * p.vy[i]);
+    zb_[i] = static_cast<float>(p.z[i] + half * p.vz[i]);
+    // (with no horizon, no prediction: a fixed skin around where it is)
+    const double on = T > 0 ? 1.0 : 0.0;
+    vxb_[i] = static_cast<float>(on * p.vx[i]); vyb_[i] = static_cast<float>(on * p.vy[i]);
+    vzb_[i] = static_cast<float>(on * p.vz[i]);
+    lx = std::min(lx, static_cast<double>(xb_[i])); hx = std::max(hx, static_cast<double>(xb_[i]));
+    ly = std::min(ly, static_cast<double>(yb_[i])); hy = std::max(hy, static_cast<double>(yb_[i]));
+    // its half-skin: how far it strays from that path over the horizon at its last step's
+    // acceleration (a particle the stress wave is setting in motion, at rest now, strays its
+    // half-skin in a few steps otherwise)
     const double accel = std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]) * p.inv_mass[i];
-    const double travel = speed * horizon + 0.5 * accel * horizon * horizon;
-    const double h = std::max(h0, std::min(travel, 10.0 * h0));
-    xb_[i] = static_cast<float>(p.x[i]); yb_[i] = static_cast<float>(p.y[i]); zb_[i] = static_cast<float>(p.z[i]);
+    const double h = std::max(h0, std::min(0.5 * accel * T * T, 10.0 * h0));
     hb_[i] = static_cast<float>(h);
-    // the widest search radius of any particle, with room for the single-precision cut-off below
-    rmax = std::max(rmax, reach[i] + h + 3.0 * kSlack);
+    // the widest conservative radius of any particle, with room for the single-precision
+    // cut-off below
+    rmax = std::max(rmax, reach[i] + h + half * speed_l1(i) * (1.0 + 1e-6) + 3.0 * kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
   // Rows [0, nscan) are scanned. With one rigid body whose particles come last, a body particle's
@@ -162,6 +195,12 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   // The search radius in the cut-off test, in single precision: the one value both rows of a pair
   // use for each particle, so j lists i exactly when i lists j.
   auto search_radius = [&](std::size_t i) { return static_cast<float>(reach[i] + hb_[i] + kSlack); };
+  // and the conservative radius, for the windows of the search: the search radius plus the
+  // particle's own travel over half the horizon (R_i + R_j bounds the pair's cut-off from above,
+  // |v_j - v_i|_1 <= |v_i|_1 + |v_j|_1)
+  auto conservative_radius = [&](std::size_t i) {
+    return static_cast<float>(reach[i] + hb_[i] + half * speed_l1(i) * (1.0 + 1e-6) + 2.0 * kSlack);
+  };
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
   // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
   // about as many cells as the sheet has particles per layer.
@@ -177,7 +216,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   cell_of_.resize(n);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
-    cell_of_[i] = static_cast<std::int32_t>(static_cast<std::size_t>(cy_of(p.y[i])) * ncx + cx_of(p.x[i]));
+    cell_of_[i] = static_cast<std::int32_t>(static_cast<std::size_t>(cy_of(yb_[i])) * ncx + cx_of(xb_[i]));
   for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   cell_items_.resize(n);
@@ -185,15 +224,17 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   for (std::size_t i = 0; i < n; ++i) cell_items_[fill_[cell_of_[i]]++] = static_cast<std::int32_t>(i);
   // Sort each column by z and pack the sorted particles' coordinates and reach contiguously.
   sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n); sfixed_.resize(n); sbody_.resize(n);
+  svx_.resize(n); svy_.resize(n); svz_.resize(n);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (std::size_t c = 0; c < ncell; ++c) {
     const auto b0 = cell_items_.begin() + cell_start_[c], b1 = cell_items_.begin() + cell_start_[c + 1];
     if (b1 - b0 > 1)
-      std::sort(b0, b1, [&](std::int32_t a, std::int32_t b) { return p.z[a] < p.z[b] || (p.z[a] == p.z[b] && a < b); });
+      std::sort(b0, b1, [&](std::int32_t a, std::int32_t b) { return zb_[a] < zb_[b] || (zb_[a] == zb_[b] && a < b); });
     for (auto it = b0; it != b1; ++it) {
       const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
-      sx_[k] = static_cast<float>(p.x[*it]); sy_[k] = static_cast<float>(p.y[*it]); sz_[k] = static_cast<float>(p.z[*it]);
+      sx_[k] = xb_[*it]; sy_[k] = yb_[*it]; sz_[k] = zb_[*it];
       sr_[k] = search_radius(*it);
+      svx_[k] = vxb_[*it]; svy_[k] = vyb_[*it]; svz_[k] = vzb_[*it];
       sfixed_[k] = p.fixed[*it] != 0 ? 1 : 0;
       sbody_[k] = p.body[*it];
     }
@@ -227,7 +268,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     tails.assign(n - nscan, 0);  // (kept between builds: no allocation once sized)
     std::size_t used = 0;
     const float* sz = sz_.data();
-    const Columns columns{sx_.data(), sy_.data(), sz_.data(), sr_.data(), cell_items_.data(), sfixed_.data(), sbody_.data()};
+    const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
+                          svz_.data(), half,       cell_items_.data(), sfixed_.data(), sbody_.data()};
 #pragma omp for schedule(dynamic, 1) nowait
     for (std::size_t ch = 0; ch < nchunk; ++ch) {
       mine.push_back(static_cast<std::int32_t>(ch));
@@ -238,8 +280,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
           offset_[i + 1] = 0;
           continue;
         }
-        const int cx = cx_of(p.x[i]), cy = cy_of(p.y[i]);
-        const double ri = reach[i] + hb_[i], zi = p.z[i];
+        const int cx = cx_of(xb_[i]), cy = cy_of(yb_[i]);
+        const double ri = static_cast<double>(conservative_radius(i)) + kSlack, zi = zb_[i];
         const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
         // The cut-off test below is symmetric to the bit: both positions and both radii are the
         // single-precision copies, so j lists i exactly when i lists j (the mirror slots need it).
@@ -281,7 +323,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         // the cut-off test: a particle's bonded partners (two to four along a yarn) are held in
         // registers, and any beyond those are tested after.
         const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
-        Searcher who{xf, yf, zf, rf, static_cast<std::int32_t>(i), p.fixed[i] != 0 ? 1 : 0, p.body[i], {}};
+        Searcher who{xf, yf, zf, rf, vxb_[i], vyb_[i], vzb_[i], static_cast<std::int32_t>(i), p.fixed[i] != 0 ? 1 : 0,
+                     p.body[i], {}};
         for (int k = 0; k < Searcher::kHeld; ++k) who.partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
         std::size_t kept = 0;
         for (int q = 0; q < ncol; ++q) kept = within_cut(columns, who, k0[q], k1[q], out, kept);

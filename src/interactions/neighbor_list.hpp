@@ -6,12 +6,15 @@
 // then gather, so every loop writes only its own entries: no atomics, and the same result for
 // any thread count. Rows are stored compressed (CSR): row i is
 // list[offset[i] .. offset[i+1]), so the per-slot pair data the force loops read is contiguous.
-// Skins are per particle: particle i may move h_i = max(skin / 2, |v_i| T + |a_i| T^2 / 2), at most
-// 5 skin, with T the horizon and a_i its last step's acceleration, from where it was
-// at the last build, and the list holds every pair closer than reach_i + reach_j + h_i + h_j, so
-// no pair can come into reach unseen until some particle has moved more than its own h_i, which
-// triggers the next build. The speed term lets the projectile and the fabric riding on it carry
-// a wider margin instead of forcing a rebuild every few steps.
+// The list predicts each particle's motion over a horizon T: it moves on at its velocity at the
+// build. Each particle may stray h_i = max(skin / 2, |a_i| T^2 / 2), at most 5 skin, from its
+// predicted path (a_i: its last step's acceleration), and the list holds every pair whose
+// positions at mid-horizon m_i are closer than
+//   reach_i + reach_j + h_i + h_j + (T / 2) |v_i - v_j|_1,
+// so no pair can come into reach unseen until the horizon has passed or some particle has strayed
+// more than its own h_i from its path, either of which triggers the next build. Particles that
+// move together (the projectile and the fabric riding on it) need no margin for their common
+// motion, and the list lives until the horizon or an acceleration ends it.
 #include <algorithm>
 #include <cstdint>
 #include <utility>
@@ -27,7 +30,7 @@ class NeighborList {
   static constexpr double kSlack = 1e-5;  // cm, covers single-precision rounding of coordinates below ~50 cm
   static constexpr int kWholeRun = 48;  // three adjacent columns up to this many particles skip the z window
   double skin = 0.004;     // cm: the smallest skin, h_i >= skin / 2
-  double horizon = 0.0;    // us: expected time between builds for the speed term (0: fixed skin)
+  double horizon = 0.0;    // us: the horizon T of the next build's prediction (0: no prediction, a fixed skin)
   // The rows of a rigid body's particles, when there is one body and its particles come last:
   // assembled from the other particles' rows instead of scanned (a body's own pairs are
   // excluded, so its particles' candidates are mostly its own, and the projectile's rows took
@@ -35,8 +38,9 @@ class NeighborList {
   bool assemble_body_rows = true;
 
   // reach[i]: the largest distance from particle i's centre to its surface (max semi-axis).
-  void build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach);
-  bool needs_rebuild(const ParticleState& p) const;
+  // now: the time of the build, and of the test (us), for the predicted paths.
+  void build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach, double now = 0.0);
+  bool needs_rebuild(const ParticleState& p, double now = 0.0) const;
 
   std::size_t rows() const { return offset_.empty() ? 0 : offset_.size() - 1; }  // particles at the last build
   std::int32_t count(std::size_t i) const { return static_cast<std::int32_t>(offset_[i + 1] - offset_[i]); }
@@ -79,12 +83,17 @@ class NeighborList {
   std::vector<std::uint32_t> upper_slot_;
   static constexpr std::int64_t kParticleCost = 4;  // a particle's own work, in listed entries
   std::size_t split(int t, int nt) const;  // the first particle of thread t's share
-  // Positions at the last build and each particle's h_i, in single precision: the rebuild test
-  // keeps a margin (kSlack) larger than their rounding, so it stays conservative.
-  std::vector<float> xb_, yb_, zb_, hb_;
+  // Each particle's predicted path at the last build (its position at mid-horizon and its
+  // velocity) and its h_i, in single precision: the rebuild test keeps a margin (kSlack) larger
+  // than their rounding, so it stays conservative.
+  std::vector<float> xb_, yb_, zb_, hb_, vxb_, vyb_, vzb_;
+  double built_at_ = 0.0;  // us: when the list was built
+  double horizon_ = 0.0;   // us: the horizon it was built with
   // cell list scratch (kept between builds so no allocation after the first)
   std::vector<std::int32_t> cell_start_, cell_items_, cell_of_, fill_;
-  std::vector<float> sx_, sy_, sz_, sr_;  // column-sorted copies of positions and reach (+ kSlack in the cut-off)
+  // column-sorted copies of the mid-horizon positions, search radii (+ kSlack in the cut-off)
+  // and velocities
+  std::vector<float> sx_, sy_, sz_, sr_, svx_, svy_, svz_;
   std::vector<std::uint8_t> sfixed_;  // and of the fixed flag (1 or 0)
   std::vector<std::int32_t> sbody_;   // and of the rigid body (-1: none)
   static constexpr std::size_t kChunk = 512;  // particles per chunk of the row scan

@@ -221,7 +221,7 @@ void Simulation::initialize() {
   domain_limit_ = 10.0 * std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1.0});
 
   neighbors.skin = params.skin;
-  neighbors.build(particles, bonds, scratch.reach);
+  neighbors.build(particles, bonds, scratch.reach, c_.time);
   scratch.resize_slots(neighbors.slots());
   // The as-woven state is stress free: reference volumes from the initial overlaps (model.md).
   update_angular_velocities(particles, scratch);
@@ -569,7 +569,7 @@ double Simulation::step_from_omega2(double wmax2) const {
 
 void Simulation::rebuild_neighbors() {
   neighbors.horizon = params.skin_speed_steps * c_.dt;
-  neighbors.build(particles, bonds, scratch.reach);
+  neighbors.build(particles, bonds, scratch.reach, c_.time);
   if (scratch.slots() != neighbors.slots()) scratch.resize_slots(neighbors.slots());
 }
 
@@ -595,7 +595,7 @@ void Simulation::step() {
   clock.lap(PhaseTimes::kick_drift_shape);
   update_damage();                // criteria from the last strains, eq 4.41-4.43, 4.55
   clock.lap(PhaseTimes::damage);
-  const bool rebuild = neighbors.needs_rebuild(particles);
+  const bool rebuild = neighbors.needs_rebuild(particles, c_.time);
   clock.lap(PhaseTimes::neighbor_check);
   if (rebuild) {
     rebuild_neighbors();

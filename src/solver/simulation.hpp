@@ -37,7 +37,7 @@ struct SimulationParams {
   double initial_temperature = 293;
   double time_step_safety = 0.5;
   double skin = 0.004;
-  double skin_speed_steps = 10;  // NeighborList::horizon = this many steps of dt
+  double skin_speed_steps = 16;  // NeighborList::horizon = this many steps of dt
   double max_dt_growth = 1.05;
 };
 
