@@ -98,7 +98,8 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
 // restored arrays' first touch, the neighbour list rebuilt by the restore), `repeat` times, each
 // from a fresh restore, so that every repeat times the same steps. Reports the fastest repeat
 // (the machine's noise only ever adds time) and all of them.
-int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int repeat, double skin_steps, bool as_json) {
+int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int repeat, double skin_cm, double skin_steps,
+                         bool as_json) {
   constexpr int warm_up = 5;
   json runs = json::array();
   json best;
@@ -108,6 +109,7 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
     Simulation& sim = *c.simulation;
     // (a performance knob only: the results do not depend on the list; from the next build on)
     if (skin_steps >= 0) sim.params.skin_speed_steps = skin_steps;
+    if (skin_cm > 0) sim.params.skin = sim.neighbors.skin = skin_cm;
     const double t_start = sim.time();
     for (int i = 0; i < warm_up; ++i) sim.step();
     sim.reset_phase_times();
@@ -150,7 +152,8 @@ Registered register_bench(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   c->add_option("--threads", o->threads, "OpenMP threads (0 = all)");
   c->add_option("--steps", o->steps, "timed steps")->check(CLI::Range(1, 1000000));
-  c->add_option("--skin-cm", o->skin, "Verlet skin (default: the scenario default)")->check(CLI::Range(0.0, 0.1));
+  c->add_option("--skin-cm", o->skin, "Verlet skin (default: the scenario's; with --checkpoint, from its first build)")
+      ->check(CLI::Range(0.0, 0.1));
   c->add_option("--skin-speed-steps", o->skin_steps,
                 "the neighbour list's horizon in time steps (default: the scenario's; with --checkpoint, from its first build)")
       ->check(CLI::Range(0.0, 1000.0));
@@ -163,9 +166,9 @@ Registered register_bench(CLI::App& app) {
   auto* rep = c->add_option("--repeat", o->repeat, "with --checkpoint: time the same steps this many times, report the fastest")
                   ->check(CLI::Range(1, 100));
   rep->needs(ck);
-  for (const char* fixed_only : {"--skin-cm", "--layers", "--size-cm"}) ck->excludes(fixed_only);
+  for (const char* fixed_only : {"--layers", "--size-cm"}) ck->excludes(fixed_only);
   return {c, [=] {
-            if (!o->checkpoint.empty()) return cmd_bench_checkpoint(o->checkpoint, o->threads, o->steps, o->repeat, o->skin_steps, o->json);
+            if (!o->checkpoint.empty()) return cmd_bench_checkpoint(o->checkpoint, o->threads, o->steps, o->repeat, o->skin, o->skin_steps, o->json);
             return cmd_bench(o->threads, o->steps, o->skin, o->skin_steps, o->layers, o->size, o->json);
           }};
 }
