@@ -42,4 +42,9 @@ expect2() {  # expect2 WHAT ARGS...: exit code 2 with a message on stderr
 expect2 "a folder without a checkpoint" --checkpoint "$tmp"
 expect2 "--repeat without --checkpoint" --repeat 2
 expect2 "--layers with --checkpoint" --checkpoint "$tmp/run" --layers 2
+expect2 "--size-cm with --checkpoint" --checkpoint "$tmp/run" --size-cm 3
+# the list's skin and horizon may be set for the checkpoint's steps (a performance knob)
+"$weft" bench --checkpoint "$tmp/run" --steps 2 --skin-cm 0.003 --skin-speed-steps 24 --json > "$tmp/knobs.json" ||
+  { echo "FAIL: bench with --skin-cm and --skin-speed-steps"; exit 1; }
+expect2 "a negative horizon" --checkpoint "$tmp/run" --skin-speed-steps -1
 echo "ok: bad uses refused"
