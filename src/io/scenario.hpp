@@ -87,7 +87,7 @@ struct Scenario {
     double end_time_us = 100;
     int threads = 0;                 // 0 = all cores
     double time_step_safety = 0.5;   // fraction of the estimated stable step
-    double skin_cm = 0.004;          // Verlet skin (the smallest, for particles at rest)
+    double skin_cm = 0.004;          // Verlet skin (the smallest: twice what a particle may stray from its predicted path)
     double skin_speed_steps = 16;    // the neighbour list's horizon in steps: it predicts each particle's path over it (0: fixed skin)
     bool stop_when_decided = true;   // stop once perforated and clear, or stopped
     double energy_tolerance = 0.05;  // relative growth of total energy that stops the run

@@ -136,7 +136,7 @@ class Simulation {
  private:
   void compute_forces(PhaseClock* clock = nullptr);
   void deposit_heat(PhaseClock* clock = nullptr);
-  void rebuild_neighbors();  // build the list (skins from the current speeds and dt) and size the slot scratch
+  void rebuild_neighbors();  // build the list (paths from the current velocities, half-skins from the accelerations, the horizon from dt) and size the slot scratch
   void sort_particles_spatially();
   void update_damage();
   // The second half kick, v(n+1) and L(n+1) (with rigid bodies and their particles, and the
