@@ -152,10 +152,14 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   vxb_.resize(n); vyb_.resize(n); vzb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
   const double h0 = 0.5 * skin;
-  // |v|_1 at the build, from the single-precision copy (what the cut-off test sees)
-  auto speed_l1 = [&](std::size_t i) {
-    return std::abs(static_cast<double>(vxb_[i])) + std::abs(static_cast<double>(vyb_[i])) +
-           std::abs(static_cast<double>(vzb_[i]));
+  // The conservative radius of particle i, for the windows of the search and the cells, once its
+  // half-skin and velocity copy are set: its search radius (search_radius below) plus its own
+  // travel over half the horizon, |v|_1 from the single-precision copy the cut-off test sees.
+  // R_i + R_j bounds the pair's cut-off from above (|v_j - v_i|_1 <= |v_i|_1 + |v_j|_1).
+  auto conservative_radius = [&](std::size_t i) {
+    const double speed_l1 = std::abs(static_cast<double>(vxb_[i])) + std::abs(static_cast<double>(vyb_[i])) +
+                            std::abs(static_cast<double>(vzb_[i]));
+    return static_cast<float>(reach[i] + hb_[i] + half * speed_l1 * (1.0 + 1e-6) + 2.0 * kSlack);
   };
   // the first particle in a rigid body, the last one not, and the highest body
   std::int64_t first_in_body = static_cast<std::int64_t>(n), last_free = -1, top_body = -1;
@@ -182,8 +186,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     const double h = std::max(h0, std::min(0.5 * accel * T * T, 10.0 * h0));
     hb_[i] = static_cast<float>(h);
     // the widest conservative radius of any particle, with room for the single-precision
-    // cut-off below
-    rmax = std::max(rmax, reach[i] + h + half * speed_l1(i) * (1.0 + 1e-6) + 3.0 * kSlack);
+    // cut-off below (the row scan's own window radius, ri)
+    rmax = std::max(rmax, static_cast<double>(conservative_radius(i)) + kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
   // Rows [0, nscan) are scanned. With one rigid body whose particles come last, a body particle's
@@ -195,12 +199,6 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   // The search radius in the cut-off test, in single precision: the one value both rows of a pair
   // use for each particle, so j lists i exactly when i lists j.
   auto search_radius = [&](std::size_t i) { return static_cast<float>(reach[i] + hb_[i] + kSlack); };
-  // and the conservative radius, for the windows of the search: the search radius plus the
-  // particle's own travel over half the horizon (R_i + R_j bounds the pair's cut-off from above,
-  // |v_j - v_i|_1 <= |v_i|_1 + |v_j|_1)
-  auto conservative_radius = [&](std::size_t i) {
-    return static_cast<float>(reach[i] + hb_[i] + half * speed_l1(i) * (1.0 + 1e-6) + 2.0 * kSlack);
-  };
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
   // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
   // about as many cells as the sheet has particles per layer.

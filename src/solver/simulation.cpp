@@ -285,8 +285,9 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   compute_friction_heat(p, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::friction_heat);
   double hd = 0, hv = 0, hf = 0;
-  // The gather of each particle's friction heat waits on its pair records (the pair, then the
-  // heat, two cache lines); the first record of the particle 16 rows on is fetched ahead. In one
+  // The gather of each particle's friction heat waits on its pair records (the pair and its heat,
+  // one cache line since the record's fields were reordered, two for the one record in eight
+  // that straddles a line); the first record of the particle 16 rows on is fetched ahead. In one
   // process, alternating per step: heat 12.7-13.9 -> 11.4-12.4 ns per particle-step (the same
   // fetch in contact pass 2's gather made that pass 1-2 ns slower, and was left out).
   constexpr std::size_t kAhead = 16;
