@@ -7,6 +7,7 @@
 
 #include "interactions/ellipsoid_overlap.hpp"
 #include "solver/simulation.hpp"
+#include "support/momentum_balance.hpp"
 
 using namespace weft;
 
@@ -183,17 +184,9 @@ TEST_F(ClusterTest, ForcesAreMinusTheEnergyGradient) {
 }
 
 TEST_F(ClusterTest, NewtonsThirdLawForcesAndMoments) {
-  const auto& p = sim.particles;
-  Vec3 F{}, M{};
-  double fscale = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3 f{p.fx[i], p.fy[i], p.fz[i]};
-    F += f;
-    M += cross(p.position(i), f) + Vec3{p.tx[i], p.ty[i], p.tz[i]};
-    fscale = std::max(fscale, norm(f));
-  }
-  EXPECT_LT(norm(F), 1e-12 * fscale);
-  EXPECT_LT(norm(M), 1e-12 * fscale);
+  const test::MomentumBalance b = test::momentum_balance(sim.particles);
+  EXPECT_LT(norm(b.force), b.kForceBound * b.largest_force);
+  EXPECT_LT(norm(b.moment), b.kMomentBound * b.moment_scale);
 }
 
 TEST_F(ClusterTest, ViscosityDissipatesOnlyInCompression) {
@@ -465,10 +458,13 @@ TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
       const double g = norm(po.grad_xj), t = std::max(norm(po.grad_theta_i), norm(po.grad_theta_j));
       EXPECT_NEAR(rec->ov, po.volume, 1e-12 * po.volume);
       EXPECT_NEAR(rec->area, po.area, 1e-12 * po.area);
-      EXPECT_NEAR(rec->reff, po.r_eff, 1e-12 * po.r_eff);
-      EXPECT_LT(norm(Vec3{rec->gx, rec->gy, rec->gz} - po.grad_xj), 1e-12 * g);
-      EXPECT_LT(norm(Vec3{rec->ttix, rec->ttiy, rec->ttiz} - po.grad_theta_i), 1e-12 * t + 1e-300);
-      EXPECT_LT(norm(Vec3{rec->ttjx, rec->ttjy, rec->ttjz} - po.grad_theta_j), 1e-12 * t + 1e-300);
+      // (the lens radius and the gradients are stored in single precision: to its rounding, one
+      // unit in the last place of a float, 2^-23 of the value, at most)
+      constexpr double kFloat = 1.0 / (1 << 23);
+      EXPECT_NEAR(rec->reff, po.r_eff, kFloat * po.r_eff);
+      EXPECT_LT(norm(Vec3{rec->gx, rec->gy, rec->gz} - po.grad_xj), 2 * kFloat * g);
+      EXPECT_LT(norm(Vec3{rec->ttix, rec->ttiy, rec->ttiz} - po.grad_theta_i), 2 * kFloat * t + 1e-300);
+      EXPECT_LT(norm(Vec3{rec->ttjx, rec->ttjy, rec->ttjz} - po.grad_theta_j), 2 * kFloat * t + 1e-300);
       ++matched;
     }
   }

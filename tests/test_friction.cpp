@@ -9,6 +9,7 @@
 #include "core/units.hpp"
 #include "materials/friction.hpp"
 #include "solver/simulation.hpp"
+#include "support/momentum_balance.hpp"
 
 using namespace weft;
 
@@ -228,17 +229,9 @@ TEST(ContactFriction, NewtonsThirdLawHoldsWithFrictionOnARandomCluster) {
     for (int m = 0; m < c.sim.scratch.pair_count[i]; ++m)
       if (const auto& r = c.sim.scratch.pair(c.sim.neighbors, i, m); r.i == static_cast<std::int32_t>(i) && (r.frx != 0 || r.fry != 0 || r.frz != 0)) ++sliding;
   ASSERT_GT(sliding, 0);
-  const auto& q = p;
-  Vec3 F{}, M{};
-  double fscale = 0;
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    const Vec3 f{q.fx[i], q.fy[i], q.fz[i]};
-    F += f;
-    M += cross(q.position(i), f) + Vec3{q.tx[i], q.ty[i], q.tz[i]};
-    fscale = std::max(fscale, norm(f));
-  }
-  EXPECT_LT(norm(F), 1e-12 * fscale);
-  EXPECT_LT(norm(M), 1e-12 * fscale);
+  const test::MomentumBalance b = test::momentum_balance(p);
+  EXPECT_LT(norm(b.force), b.kForceBound * b.largest_force);
+  EXPECT_LT(norm(b.moment), b.kMomentBound * b.moment_scale);
   // and friction changed the forces (the test is not passed by friction doing nothing)
   Cluster none;
   none.build(0.0, 0.0);
@@ -246,7 +239,7 @@ TEST(ContactFriction, NewtonsThirdLawHoldsWithFrictionOnARandomCluster) {
   for (std::size_t i = 1; i < p.size(); ++i)
     diff = std::max(diff, norm(Vec3{p.fx[i] - none.sim.particles.fx[i], p.fy[i] - none.sim.particles.fy[i],
                                     p.fz[i] - none.sim.particles.fz[i]}));
-  EXPECT_GT(diff, 1e-3 * fscale);
+  EXPECT_GT(diff, 1e-3 * b.largest_force);
 }
 
 TEST(ContactFriction, EnergyIsConservedWithCoulombFrictionInAMovingCluster) {

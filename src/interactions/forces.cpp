@@ -362,10 +362,12 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
           ps.j = up_j[u];
           ps.ov = st.ov[c];
           ps.area = st.area[c];
-          ps.reff = st.reff[c];
-          ps.gx = st.gx[c]; ps.gy = st.gy[c]; ps.gz = st.gz[c];
-          ps.ttix = st.tix[c]; ps.ttiy = st.tiy[c]; ps.ttiz = st.tiz[c];
-          ps.ttjx = st.tjx[c]; ps.ttjy = st.tjy[c]; ps.ttjz = st.tjz[c];
+          ps.reff = static_cast<float>(st.reff[c]);
+          ps.gx = static_cast<float>(st.gx[c]); ps.gy = static_cast<float>(st.gy[c]); ps.gz = static_cast<float>(st.gz[c]);
+          ps.ttix = static_cast<float>(st.tix[c]); ps.ttiy = static_cast<float>(st.tiy[c]);
+          ps.ttiz = static_cast<float>(st.tiz[c]);
+          ps.ttjx = static_cast<float>(st.tjx[c]); ps.ttjy = static_cast<float>(st.tjy[c]);
+          ps.ttjz = static_cast<float>(st.tjz[c]);
           ps.rdi = static_cast<float>(st.rdi[c]);
           ps.rdj = static_cast<float>(st.rdj[c]);
           ps.frx = ps.fry = ps.frz = 0;
@@ -655,9 +657,11 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         // 3. The results into the records.
         for (std::size_t c = 0; c < n; ++c) {
           ForceScratch::PairRecord& ps = rec[c];
-          ps.fx = st.fx[c]; ps.fy = st.fy[c]; ps.fz = st.fz[c];
-          ps.tix = st.oix[c]; ps.tiy = st.oiy[c]; ps.tiz = st.oiz[c];
-          ps.tjx = st.ojx[c]; ps.tjy = st.ojy[c]; ps.tjz = st.ojz[c];
+          ps.fx = static_cast<float>(st.fx[c]); ps.fy = static_cast<float>(st.fy[c]); ps.fz = static_cast<float>(st.fz[c]);
+          ps.tix = static_cast<float>(st.oix[c]); ps.tiy = static_cast<float>(st.oiy[c]);
+          ps.tiz = static_cast<float>(st.oiz[c]);
+          ps.tjx = static_cast<float>(st.ojx[c]); ps.tjy = static_cast<float>(st.ojy[c]);
+          ps.tjz = static_cast<float>(st.ojz[c]);
           ps.kc = static_cast<float>(st.kc[c]);
           ps.heat = static_cast<float>(st.heat[c]);
           ps.conducted = static_cast<float>(st.conducted[c]);

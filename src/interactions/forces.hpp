@@ -59,15 +59,21 @@ struct ForceScratch {
     // pass 1 (compute_overlaps): the overlap and its lens
     double ov;                // overlap volume (> 0)
     double area;              // contact (lens) area
-    // pass 2 (compute_contact_forces): what the pair does this step
-    double fx, fy, fz;        // force on i (on j: minus it)
-    double tix, tiy, tiz;     // torque on i
-    double tjx, tjy, tjz;     // torque on j
+    // pass 2 (compute_contact_forces): what the pair does this step, in single precision. The
+    // force is applied as +f and -f from the one rounded value, so linear momentum stays exact;
+    // the two torques and the force's moment are rounded apart, so angular momentum holds to
+    // 2^-24 of the pair's moments (tests/test_friction.cpp). The overlap's gradients and the lens
+    // radius, pass 1's inputs to pass 2, are single precision too: a record is 160 bytes instead
+    // of 232 (45 bytes per particle less in the full case; contacts 30.2-31.1 -> 27.0-30.0 ns
+    // per particle-step, docs/performance.md).
+    float fx, fy, fz;        // force on i (on j: minus it)
+    float tix, tiy, tiz;     // torque on i
+    float tjx, tjy, tjz;     // torque on j
     // pass 1: the lens's radius and the overlap's gradients, for pass 2
-    double reff;              // contact (lens) radius
-    double gx, gy, gz;        // dO/dc_j
-    double ttix, ttiy, ttiz;  // dO/dtheta_i
-    double ttjx, ttjy, ttjz;  // dO/dtheta_j
+    float reff;              // contact (lens) radius
+    float gx, gy, gz;        // dO/dc_j
+    float ttix, ttiy, ttiz;  // dO/dtheta_i
+    float ttjx, ttjy, ttjz;  // dO/dtheta_j
     float rdi, rdj;           // directional radii of i and j (they place the contact point)
     float frx, fry, frz;      // the friction force on i (0: none), for its heat
     float nx, ny, nz;         // with it, where it acts: the unit line of centres i -> j and the
