@@ -446,8 +446,11 @@ TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
       const Vec3 d = p.position(j) - p.position(i);
       const double dist = norm(d);
       const Vec3 nrm = d / dist;
-      const PairOverlap po = pair_overlap(d, dist, directional_radius(p.orientation(i), Vec3{s.inv_a2[i], s.inv_b2[i], s.inv_c2[i]}, nrm, dist),
-                                          directional_radius(p.orientation(j), Vec3{s.inv_a2[j], s.inv_b2[j], s.inv_c2[j]}, nrm, dist));
+      auto inv_axes2 = [&](std::int32_t k) {
+        return Vec3{1.0 / (p.ax[k] * p.ax[k]), 1.0 / (p.ay[k] * p.ay[k]), 1.0 / (p.az[k] * p.az[k])};
+      };
+      const PairOverlap po = pair_overlap(d, dist, directional_radius(p.orientation(i), inv_axes2(static_cast<std::int32_t>(i)), nrm, dist),
+                                          directional_radius(p.orientation(j), inv_axes2(j), nrm, dist));
       if (!(po.volume > 0)) continue;
       ++overlapping;
       // its record, from i's packed row

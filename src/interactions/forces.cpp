@@ -21,9 +21,8 @@ auto bar_arrays(S& s) {
 }
 template <class S>
 auto particle_arrays(S& s) {
-  return std::array{&s.inv_a2, &s.inv_b2, &s.inv_c2, &s.reach, &s.inertial_mass,
-                    &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_conduction,
-                    &s.wx, &s.wy, &s.wz, &s.inv_rot, &s.eos_stiffness, &s.bar_k, &s.inv_inertial_mass};
+  return std::array{&s.reach, &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_conduction,
+                    &s.wx, &s.wy, &s.wz, &s.eos_stiffness, &s.bar_k};
 }
 }  // namespace
 
@@ -31,6 +30,8 @@ void ForceScratch::resize_particles(std::size_t n) {
   for (auto* v : particle_arrays(*this)) v->assign(n, 0.0);
   contacts.assign(n, 0);
   pair_count.assign(n, 0);
+  contact_type.assign(n, 0);
+  contact_types.clear();
   eos_current.assign(n, 0);
 }
 std::size_t ForceScratch::bytes() const {
@@ -40,8 +41,18 @@ std::size_t ForceScratch::bytes() const {
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
   for (const auto& st : stages) b += st.bytes();
   for (const auto& st : contact_stages) b += st.bytes();
+  b += contact_types.capacity() * sizeof(ContactType);
   return b + eos_current.capacity() + (contacts.capacity() + pair_count.capacity()) * sizeof(std::int32_t) +
+         contact_type.capacity() * sizeof(std::uint32_t) +
          (slot_record.capacity() + arena_used.capacity()) * sizeof(std::uint32_t);
+}
+
+std::uint32_t ForceScratch::intern(const ContactType& t, ContactTypeIndex& index) {
+  const std::array<double, 9> key{t.inv_a2, t.inv_b2, t.inv_c2, t.inertial_mass, t.inv_inertial_mass,
+                                  t.iix, t.iiy, t.iiz, t.tau0};
+  const auto [it, added] = index.try_emplace(key, static_cast<std::uint32_t>(contact_types.size()));
+  if (added) contact_types.push_back(t);
+  return it->second;
 }
 
 void ForceScratch::resize_bars(std::size_t n) {
@@ -225,6 +236,9 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
   s.reset_share_counters(nshares);
   // The gather reads a record for every slot, a real one or this empty one (no branch).
   static const ForceScratch::PairRecord no_pair{};
+  if (s.contact_type.size() != p.size() || (p.size() > 0 && s.contact_types.empty()))
+    throw std::logic_error("contact pass: the particles' contact types are not set");
+  const ForceScratch::ContactType* types = s.contact_types.data();
   bool full = false;
 #pragma omp parallel reduction(|| : full)
   {
@@ -320,13 +334,15 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
             const std::int32_t ja = up_j[cand[c + kStageAhead]];
             __builtin_prefetch(&p.qw[ja]); __builtin_prefetch(&p.qx[ja]); __builtin_prefetch(&p.qy[ja]);
             __builtin_prefetch(&p.qz[ja]);
-            __builtin_prefetch(&s.inv_a2[ja]); __builtin_prefetch(&s.inv_b2[ja]); __builtin_prefetch(&s.inv_c2[ja]);
+            __builtin_prefetch(&s.contact_type[ja]);
           }
           const std::int32_t i = up_i[cand[c]], j = up_j[cand[c]];
           st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
           st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
-          st.ia[c] = s.inv_a2[i]; st.ib[c] = s.inv_b2[i]; st.ic[c] = s.inv_c2[i];
-          st.ja[c] = s.inv_a2[j]; st.jb[c] = s.inv_b2[j]; st.jc[c] = s.inv_c2[j];
+          const ForceScratch::ContactType& ti = types[s.contact_type[i]];
+          const ForceScratch::ContactType& tj = types[s.contact_type[j]];
+          st.ia[c] = ti.inv_a2; st.ib[c] = ti.inv_b2; st.ic[c] = ti.inv_c2;
+          st.ja[c] = tj.inv_a2; st.jb[c] = tj.inv_b2; st.jc[c] = tj.inv_c2;
         }
         // 3. Their overlaps, one vectorised loop: the directional radii along the line of centres,
         //    their gradients, the lens and its gradients (ellipsoid_overlap.hpp). Padded to whole
@@ -595,12 +611,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   {
     Stage& st = s.contact_stages[omp_get_thread_num()];
     constexpr std::size_t kStageAhead = 8;  // software prefetch distance, in records
-    const std::array<const double*, 22> j_arrays{
+    const std::array<const double*, 16> j_arrays{
         p.pressure.data(), s.eos_stiffness.data(), p.x.data(), p.y.data(), p.z.data(), p.vx.data(),
         p.vy.data(), p.vz.data(), s.wx.data(), s.wy.data(), s.wz.data(), p.qw.data(), p.qx.data(), p.qy.data(),
-        p.qz.data(), s.inv_inertial_mass.data(), s.inv_rot.data(), p.inv_ix.data(), p.inv_iy.data(),
-        p.inv_iz.data(), s.inertial_mass.data(), p.temperature.data()};
+        p.qz.data(), p.temperature.data()};
     if (st.gx.size() < Stage::kBlock + kLanes) st.resize(Stage::kBlock + kLanes);  // once
+    const ForceScratch::ContactType* types = s.contact_types.data();
     deal_shares(s, narenas, 0, [&](const int a) {
       ForceScratch::PairRecord* recs = s.arenas[a].data();
       const std::uint32_t used = s.arena_used[a];
@@ -616,7 +632,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           if (c + kStageAhead < n) {
             const std::int32_t ja = rec[c + kStageAhead].j;
             for (const double* a : j_arrays) __builtin_prefetch(a + ja);
-            __builtin_prefetch(&p.material[ja]);
+            __builtin_prefetch(&s.contact_type[ja]);
             __builtin_prefetch(&s.contacts[ja]);
           }
           const ForceScratch::PairRecord& ps = rec[c];
@@ -634,18 +650,20 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           st.wjx[c] = s.wx[j]; st.wjy[c] = s.wy[j]; st.wjz[c] = s.wz[j];
           st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
           st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
-          st.imi[c] = s.inv_inertial_mass[i]; st.imj[c] = s.inv_inertial_mass[j];
-          // a particle that does not turn on its own (fixed, in a rigid body) adds no compliance
-          const double roti = s.inv_rot[i] != 0 ? 1.0 : 0.0, rotj = s.inv_rot[j] != 0 ? 1.0 : 0.0;
-          st.iix[c] = roti * p.inv_ix[i]; st.iiy[c] = roti * p.inv_iy[i]; st.iiz[c] = roti * p.inv_iz[i];
-          st.ijx[c] = rotj * p.inv_ix[j]; st.ijy[c] = rotj * p.inv_iy[j]; st.ijz[c] = rotj * p.inv_iz[j];
-          st.tau0[c] = 0.5 * (materials[p.material[i]].bingham_yield_stress + materials[p.material[j]].bingham_yield_stress);  // eq 5.36
+          // the constants of both particles from their types (a particle that does not turn on
+          // its own, fixed or in a rigid body, adds no compliance: its inverse moments are 0 there)
+          const ForceScratch::ContactType& ti = types[s.contact_type[i]];
+          const ForceScratch::ContactType& tj = types[s.contact_type[j]];
+          st.imi[c] = ti.inv_inertial_mass; st.imj[c] = tj.inv_inertial_mass;
+          st.iix[c] = ti.iix; st.iiy[c] = ti.iiy; st.iiz[c] = ti.iiz;
+          st.ijx[c] = tj.iix; st.ijy[c] = tj.iiy; st.ijz[c] = tj.iiz;
+          st.tau0[c] = 0.5 * (ti.tau0 + tj.tau0);  // eq 5.36
           st.busy[c] = static_cast<double>(std::max(1, std::max(s.contacts[i], s.contacts[j])));
           // the stick masses of the law: the pair's reduced mass (the viscosity's), and the smaller
           // mass for the minimum rule (only that rule reads it)
-          st.mred[c] = ContactFriction::stick_mass(StickMass::effective, s.inertial_mass[i], s.inertial_mass[j]);
+          st.mred[c] = ContactFriction::stick_mass(StickMass::effective, ti.inertial_mass, tj.inertial_mass);
           if (minimum_stick)
-            st.mmin[c] = ContactFriction::stick_mass(StickMass::minimum, s.inertial_mass[i], s.inertial_mass[j]);
+            st.mmin[c] = ContactFriction::stick_mass(StickMass::minimum, ti.inertial_mass, tj.inertial_mass);
           st.dT[c] = p.temperature[j] - p.temperature[i];
         }
         // 2. Every pair of the block in one vectorised loop, padded to whole vectors with copies

@@ -5,6 +5,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -20,9 +21,7 @@ namespace weft {
 
 // Per-step scratch that must not be reallocated in the time-step loop.
 struct ForceScratch {
-  std::vector<double> inv_a2, inv_b2, inv_c2;  // 1/a^2, 1/b^2, 1/c^2 of the body-frame semi-axes
   std::vector<double> reach;                          // max semi-axis
-  std::vector<double> inertial_mass;                  // own mass, rigid body mass, or 0 (= infinite)
   std::vector<double> damage_increment;               // this step's damage increase per particle
   std::vector<double> heat_damage, heat_viscous;      // this step's heat per particle (friction's: friction_heat_of)
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
@@ -33,7 +32,6 @@ struct ForceScratch {
   // only lowers it, so this is conservative). The rotational one is ParticleState::rot_stiffness.
   std::vector<double> bar_k;
   std::vector<double> wx, wy, wz;                     // world angular velocity (rigid body's for its particles)
-  std::vector<double> inv_rot;                        // largest inverse principal moment; 0: does not turn on its own (fixed, in a body)
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
   // 1 where the particle's pressure, internal energy and bulk stiffness are those of its current
@@ -192,7 +190,26 @@ struct ForceScratch {
     }
   };
   std::vector<ContactStage> contact_stages;
-  std::vector<double> inv_inertial_mass;  // 1 / inertial_mass, 0 for an immovable particle
+  // The constants the pair passes read of a particle, per type: a run has a few kinds of particle
+  // (each fabric's, the projectile's, fixed ones), so a pair's far particle, anywhere in memory,
+  // costs its type index and lines of a small table where it cost a line in each of nine
+  // per-particle arrays (contacts 26.3-28.1 -> 24.0-25.0 ns per particle-step at the full case's
+  // checkpoint, and 48 bytes per particle less; docs/performance.md). Set once, at set-up
+  // (Simulation::initialize).
+  struct ContactType {
+    double inv_a2, inv_b2, inv_c2;  // 1/a^2, 1/b^2, 1/c^2 of the body-frame semi-axes
+    double inertial_mass;           // own mass, rigid body mass, or 0 (= infinite: fixed)
+    double inv_inertial_mass;       // 1 / inertial_mass, 0 for an immovable particle
+    double iix, iiy, iiz;           // inverse principal moments; 0 for a particle that does not
+                                    // turn on its own at its contacts (fixed, in a rigid body)
+    double tau0;                    // its material's Bingham yield stress
+  };
+  std::vector<std::uint32_t> contact_type;  // per particle: its row of contact_types
+  std::vector<ContactType> contact_types;
+  using ContactTypeIndex = std::map<std::array<double, 9>, std::uint32_t>;
+  // The row of t in contact_types, added if new (index: the rows so far, by value; the same bits,
+  // the same row).
+  std::uint32_t intern(const ContactType& t, ContactTypeIndex& index);
   void resize_particles(std::size_t n);
   std::size_t bytes() const;  // heap memory held
   void resize_slots(std::size_t s);

@@ -180,19 +180,25 @@ void Simulation::initialize() {
   }
   scratch.resize_particles(n);
   scratch.resize_bars(bonds.bars());
+  ForceScratch::ContactTypeIndex type_index;
   for (std::size_t i = 0; i < n; ++i) {
     scratch.reach[i] = std::max({particles.ax[i], particles.ay[i], particles.az[i]});
-    scratch.inv_a2[i] = 1.0 / (particles.ax[i] * particles.ax[i]);
-    scratch.inv_b2[i] = 1.0 / (particles.ay[i] * particles.ay[i]);
-    scratch.inv_c2[i] = 1.0 / (particles.az[i] * particles.az[i]);
+    // What the contact passes read of it, by type (ForceScratch::ContactType).
     const int b = particles.body[i];
-    scratch.inertial_mass[i] = particles.fixed[i] ? 0.0 : (b >= 0 ? bodies[b].mass : particles.mass[i]);
-    scratch.inv_inertial_mass[i] = scratch.inertial_mass[i] > 0 ? 1.0 / scratch.inertial_mass[i] : 0.0;
+    const double inertial_mass = particles.fixed[i] ? 0.0 : (b >= 0 ? bodies[b].mass : particles.mass[i]);
     // Whether the particle turns on its own at its contacts (friction's compliance): free
     // particles do; rigid-body particles turn with their (heavy) body, fixed ones not at all.
-    scratch.inv_rot[i] = (particles.fixed[i] || b >= 0)
-                             ? 0.0
-                             : std::max({particles.inv_ix[i], particles.inv_iy[i], particles.inv_iz[i]});
+    const double turns = (particles.fixed[i] || b >= 0) ? 0.0 : 1.0;
+    const ForceScratch::ContactType type{1.0 / (particles.ax[i] * particles.ax[i]),
+                                         1.0 / (particles.ay[i] * particles.ay[i]),
+                                         1.0 / (particles.az[i] * particles.az[i]),
+                                         inertial_mass,
+                                         inertial_mass > 0 ? 1.0 / inertial_mass : 0.0,
+                                         turns * particles.inv_ix[i],
+                                         turns * particles.inv_iy[i],
+                                         turns * particles.inv_iz[i],
+                                         materials.at(static_cast<std::size_t>(particles.material[i])).bingham_yield_stress};
+    scratch.contact_type[i] = scratch.intern(type, type_index);
     particles.failure_strain[i] = params.failure.eps_f0;
     particles.temperature[i] = params.initial_temperature;
   }
