@@ -4,10 +4,13 @@
 
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "interactions/ellipsoid_overlap.hpp"
 #include "solver/simulation.hpp"
+#include "io/scenario.hpp"
 #include "support/momentum_balance.hpp"
+#include "support/test_patch.hpp"
 
 using namespace weft;
 
@@ -420,6 +423,40 @@ TEST(NeighborList, NoPairComesIntoReachUnlistedBetweenBuilds) {
 // overlap_block): every pair that overlaps must get a record, and each record must hold what the
 // one-pair functions give for that pair alone, in a cloud large enough for several blocks of
 // rows and partial vectors.
+// The constants the contact passes read by particle type (ForceScratch::ContactType): each
+// particle's row holds its own values, and particles with the same values share one row.
+TEST(ContactTypes, EachParticleReadsItsOwnConstantsAndEqualOnesShareARow) {
+  // the small impact patch: fabric, some of it clamped, and a rigid projectile
+  Simulation sim(Scenario::from_string(test::test_patch_toml("types"), "types.toml"));
+  const auto& p = sim.particles;
+  const auto& s = sim.scratch;
+  ASSERT_EQ(s.contact_type.size(), p.size());
+  std::set<std::array<double, 9>> distinct;
+  int fixed = 0, in_body = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const ForceScratch::ContactType& t = s.contact_types.at(s.contact_type[i]);
+    const bool f = p.fixed[i] != 0, b = p.body[i] >= 0;
+    fixed += f ? 1 : 0;
+    in_body += b ? 1 : 0;
+    EXPECT_EQ(t.inv_a2, 1.0 / (p.ax[i] * p.ax[i]));
+    EXPECT_EQ(t.inv_b2, 1.0 / (p.ay[i] * p.ay[i]));
+    EXPECT_EQ(t.inv_c2, 1.0 / (p.az[i] * p.az[i]));
+    const double m = f ? 0.0 : b ? sim.bodies[static_cast<std::size_t>(p.body[i])].mass : p.mass[i];
+    EXPECT_EQ(t.inertial_mass, m);
+    EXPECT_EQ(t.inv_inertial_mass, m > 0 ? 1.0 / m : 0.0);
+    EXPECT_EQ(t.iix, f || b ? 0.0 : p.inv_ix[i]);
+    EXPECT_EQ(t.iiy, f || b ? 0.0 : p.inv_iy[i]);
+    EXPECT_EQ(t.iiz, f || b ? 0.0 : p.inv_iz[i]);
+    EXPECT_EQ(t.tau0, sim.materials.at(static_cast<std::size_t>(p.material[i])).bingham_yield_stress);
+    distinct.insert({t.inv_a2, t.inv_b2, t.inv_c2, t.inertial_mass, t.inv_inertial_mass, t.iix, t.iiy, t.iiz, t.tau0});
+  }
+  ASSERT_GT(fixed, 0);
+  ASSERT_GT(in_body, 0);
+  EXPECT_EQ(s.contact_types.size(), distinct.size());  // no two rows alike
+  EXPECT_GE(s.contact_types.size(), 3u);               // free fabric, clamped fabric, projectile at least
+  EXPECT_LT(s.contact_types.size(), 16u);              // a few kinds, not a row per particle
+}
+
 TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
   Simulation sim;
   sim.materials = {kevlar_km2()};
