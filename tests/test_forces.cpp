@@ -448,7 +448,7 @@ TEST(ContactTypes, EachParticleReadsItsOwnConstantsAndEqualOnesShareARow) {
     EXPECT_EQ(t.iiy, f || b ? 0.0 : p.inv_iy[i]);
     EXPECT_EQ(t.iiz, f || b ? 0.0 : p.inv_iz[i]);
     EXPECT_EQ(t.tau0, sim.materials.at(static_cast<std::size_t>(p.material[i])).bingham_yield_stress);
-    distinct.insert({t.inv_a2, t.inv_b2, t.inv_c2, t.inertial_mass, t.inv_inertial_mass, t.iix, t.iiy, t.iiz, t.tau0});
+    distinct.insert(t.key());
   }
   ASSERT_GT(fixed, 0);
   ASSERT_GT(in_body, 0);

@@ -48,9 +48,7 @@ std::size_t ForceScratch::bytes() const {
 }
 
 std::uint32_t ForceScratch::intern(const ContactType& t, ContactTypeIndex& index) {
-  const std::array<double, 9> key{t.inv_a2, t.inv_b2, t.inv_c2, t.inertial_mass, t.inv_inertial_mass,
-                                  t.iix, t.iiy, t.iiz, t.tau0};
-  const auto [it, added] = index.try_emplace(key, static_cast<std::uint32_t>(contact_types.size()));
+  const auto [it, added] = index.try_emplace(t.key(), static_cast<std::uint32_t>(contact_types.size()));
   if (added) contact_types.push_back(t);
   return it->second;
 }

@@ -203,6 +203,8 @@ struct ForceScratch {
     double iix, iiy, iiz;           // inverse principal moments; 0 for a particle that does not
                                     // turn on its own at its contacts (fixed, in a rigid body)
     double tau0;                    // its material's Bingham yield stress
+    // All of it, for comparing types by value.
+    std::array<double, 9> key() const { return {inv_a2, inv_b2, inv_c2, inertial_mass, inv_inertial_mass, iix, iiy, iiz, tau0}; }
   };
   std::vector<std::uint32_t> contact_type;  // per particle: its row of contact_types
   std::vector<ContactType> contact_types;
