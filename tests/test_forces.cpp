@@ -7,8 +7,8 @@
 #include <set>
 
 #include "interactions/ellipsoid_overlap.hpp"
-#include "solver/simulation.hpp"
 #include "io/scenario.hpp"
+#include "solver/simulation.hpp"
 #include "support/momentum_balance.hpp"
 #include "support/test_patch.hpp"
 
@@ -419,10 +419,6 @@ TEST(NeighborList, NoPairComesIntoReachUnlistedBetweenBuilds) {
   EXPECT_NEAR(static_cast<double>(b.pairs()), static_cast<double>(a.pairs()), 0.01 * static_cast<double>(a.pairs()));
 }
 
-// The overlap pass stages its pairs and computes them in a vectorised loop (forces.cpp,
-// overlap_block): every pair that overlaps must get a record, and each record must hold what the
-// one-pair functions give for that pair alone, in a cloud large enough for several blocks of
-// rows and partial vectors.
 // The constants the contact passes read by particle type (ForceScratch::ContactType): each
 // particle's row holds its own values, and particles with the same values share one row.
 TEST(ContactTypes, EachParticleReadsItsOwnConstantsAndEqualOnesShareARow) {
@@ -457,6 +453,10 @@ TEST(ContactTypes, EachParticleReadsItsOwnConstantsAndEqualOnesShareARow) {
   EXPECT_LT(s.contact_types.size(), 16u);              // a few kinds, not a row per particle
 }
 
+// The overlap pass stages its pairs and computes them in a vectorised loop (forces.cpp,
+// overlap_block): every pair that overlaps must get a record, and each record must hold what the
+// one-pair functions give for that pair alone, in a cloud large enough for several blocks of
+// rows and partial vectors.
 TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
   Simulation sim;
   sim.materials = {kevlar_km2()};
