@@ -72,6 +72,7 @@ if(WEFT_BUILD_TESTS)
   add_test(NAME kill_and_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:weft>)
   add_test(NAME resume_extend COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/resume_extend.sh $<TARGET_FILE:weft>)
   add_test(NAME bench_checkpoint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/bench_checkpoint.sh $<TARGET_FILE:weft>)
+  add_test(NAME thread_binding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/thread_binding.sh $<TARGET_FILE:weft>)
 endif()
 
 if(WEFT_FUZZ)

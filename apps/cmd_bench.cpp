@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include <chrono>
 #include <omp.h>
+#include "core/cpu_affinity.hpp"
 #include "io/scenario.hpp"
 #include "solver/run.hpp"
 #include "solver/simulation.hpp"
@@ -43,6 +44,7 @@ json bench_report(const Simulation& sim, int steps, int threads, double wall) {
           {"particles", sim.particles.size()},
           {"steps", steps},
           {"threads", threads},
+          {"cpus", started_cpus()},
           {"wall_seconds", wall},
           {"neighbor_list_builds", sim.neighbors.builds()},
           {"listed_pairs_per_particle", static_cast<double>(sim.neighbors.pairs()) / n},

@@ -23,6 +23,8 @@
 #include <cstring>
 #include <string>
 
+#include "core/cpu_affinity.hpp"
+
 namespace weft::cli {
 
 void ask_for_huge_pages(char** argv) {
@@ -34,7 +36,12 @@ void ask_for_huge_pages(char** argv) {
   if (old && std::strstr(old, "glibc.malloc.hugetlb")) return;  // set by the caller: as it is
   const std::string tunables = old && *old ? std::string(old) + ":glibc.malloc.hugetlb=1" : "glibc.malloc.hugetlb=1";
   setenv("GLIBC_TUNABLES", tunables.c_str(), 1);
-  execv("/proc/self/exe", argv);
+  {
+    // Run again on every CPU this process was started on, not only on the OpenMP place that
+    // libgomp bound this thread to before main when OMP_PROC_BIND is set (cpu_affinity.hpp).
+    const CpusForChild all;
+    execv("/proc/self/exe", argv);
+  }
   // (no /proc, or not allowed: go on with ordinary pages)
   if (old) setenv("GLIBC_TUNABLES", old, 1); else unsetenv("GLIBC_TUNABLES");
 }

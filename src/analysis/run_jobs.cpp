@@ -18,6 +18,9 @@
 #include <thread>
 
 #include <fmt/format.h>
+#include <omp.h>
+
+#include "core/cpu_affinity.hpp"
 
 extern char** environ;
 
@@ -37,12 +40,10 @@ JobPlan plan_jobs(int runs, int cores, std::optional<int> jobs, std::optional<in
 }
 
 int available_cores() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof(set), &set) == 0) {
-    const int n = CPU_COUNT(&set);
-    if (n > 0) return n;
-  }
+  // (the CPUs the process was started on: with OMP_PROC_BIND set, the main thread's own mask is
+  // the first OpenMP place only)
+  const int n = static_cast<int>(started_cpus().size());
+  if (n > 0) return n;
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
@@ -125,6 +126,7 @@ int run_process(const std::vector<std::string>& argv_in, const std::string& log_
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = -1;
+  const CpusForChild all;  // (not only the first OpenMP place: cpu_affinity.hpp)
   const int rc = posix_spawnp(&pid, argv_s[0].c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) return -1;
@@ -140,7 +142,19 @@ int run_process(const std::vector<std::string>& argv_in, const std::string& log_
 void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, int parallel,
               const std::function<void(const RunJob&)>& on_start, const std::function<void(const RunJob&)>& on_done) {
   parallel = std::max(parallel, 1);
-  std::map<pid_t, std::pair<std::size_t, clock_type::time_point>> running;
+  struct Running {
+    std::size_t job;
+    clock_type::time_point start;
+    int slot;
+  };
+  std::map<pid_t, Running> running;
+  // Each running job has a slot. Where OpenMP binds threads (OMP_PROC_BIND, OMP_PLACES: it has
+  // places), a child binds its threads too, from the first CPU it may use, so each slot starts
+  // its jobs on CPUs of its own (cpu_affinity.hpp); otherwise every child may use every CPU.
+  const std::vector<int> cpus = started_cpus();
+  const bool binding = omp_get_num_places() > 0;
+  const int per_slot = std::max(1, static_cast<int>(cpus.size()) / parallel);
+  std::vector<char> slot_busy(static_cast<std::size_t>(parallel), 0);
   std::size_t next = 0;
   while (next < jobs.size() || !running.empty()) {
     while (next < jobs.size() && static_cast<int>(running.size()) < parallel) {
@@ -149,11 +163,17 @@ void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, int parallel,
       job.summary = nullptr;
       job.message.clear();
       if (on_start) on_start(job);
-      const pid_t pid = start(exe, job);
+      const int slot = static_cast<int>(std::find(slot_busy.begin(), slot_busy.end(), 0) - slot_busy.begin());
+      pid_t pid = -1;
+      {
+        const CpusForChild on(binding ? slot_cpus(cpus, slot, per_slot) : cpus);
+        pid = start(exe, job);
+      }
       if (pid < 0) {
         if (on_done) on_done(job);
       } else {
-        running.emplace(pid, std::make_pair(next, clock_type::now()));
+        running.emplace(pid, Running{next, clock_type::now(), slot});
+        slot_busy[static_cast<std::size_t>(slot)] = 1;
       }
       ++next;
     }
@@ -164,16 +184,17 @@ void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, int parallel,
       if (errno == EINTR) continue;
       // No child left to wait for (should not happen): mark the rest as lost.
       for (auto& [p, v] : running) {
-        jobs[v.first].message = "lost track of the child process";
-        if (on_done) on_done(jobs[v.first]);
+        jobs[v.job].message = "lost track of the child process";
+        if (on_done) on_done(jobs[v.job]);
       }
       running.clear();
       continue;
     }
     const auto it = running.find(pid);
     if (it == running.end()) continue;  // not one of ours
-    RunJob& job = jobs[it->second.first];
-    job.wall_seconds = std::chrono::duration<double>(clock_type::now() - it->second.second).count();
+    RunJob& job = jobs[it->second.job];
+    job.wall_seconds = std::chrono::duration<double>(clock_type::now() - it->second.start).count();
+    slot_busy[static_cast<std::size_t>(it->second.slot)] = 0;
     running.erase(it);
     if (WIFEXITED(status)) job.exit_code = WEXITSTATUS(status);
     else if (WIFSIGNALED(status)) job.exit_code = 128 + WTERMSIG(status);

@@ -41,7 +41,8 @@ struct JobPlan {
 JobPlan plan_jobs(int runs, int cores, std::optional<int> jobs = std::nullopt,
                   std::optional<int> threads = std::nullopt);
 
-// Cores available to this process (sched_getaffinity, else hardware_concurrency, at least 1).
+// Cores available to this process (the CPUs it was started on, started_cpus(), else
+// hardware_concurrency, at least 1).
 int available_cores();
 
 // Path of the running executable (/proc/self/exe resolved); "" if it cannot be found.

@@ -11,6 +11,7 @@
 #include <memory>
 #include <sstream>
 
+#include "core/cpu_affinity.hpp"
 #include "core/units.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output_files.hpp"
@@ -207,6 +208,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["time_step_us"] = sim.steps() > 0 ? sim.time() / sim.steps() : sim.dt();
   out["wall_seconds"] = wall;
   out["threads"] = st.threads;
+  out["cpus"] = started_cpus();  // where its threads may run (cpu_affinity.hpp)
   out["ns_per_particle_step"] =
       sim.steps() > 0 ? wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
   out["phase_ns_per_particle_step"] = phase_profile(sim, sim.steps() - steps_at_start);  // this process's steps
@@ -294,7 +296,7 @@ nlohmann::json phase_profile(const Simulation& sim, long steps) {
 bool is_timing_key(const std::string& key) {
   // neighbour-list builds count the list's history (a resumed run rebuilds it), not the physics
   return key == "wall_seconds" || key == "ns_per_particle_step" || key == "neighbor_list_builds" || key == "snapshots" ||
-         key == "checkpoints" || key == "phase_ns_per_particle_step";
+         key == "checkpoints" || key == "phase_ns_per_particle_step" || key == "cpus";
 }
 
 nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {
