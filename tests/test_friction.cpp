@@ -338,3 +338,71 @@ TEST(ContactFriction, PassTwoGivesTheStickForceOfEitherRule) {
     EXPECT_LT(std::abs(rec.frz), 1e-6 * expected);
   }
 }
+
+namespace {
+// Contact pass 2 stages the particles' type constants per pair only in a block that joins more
+// than one pair of types (compute_contact_forces). Particle 0 (radius r) touches particle 1 along
+// +x and particle 2 along -x, both records in its row, so in one block; each pair's friction must
+// be the same, to the bit, as in a block that joins only its own pair of types: the same pair
+// beside a partner of the other's type. At set-up every pressure is zero, so a pair's force is its
+// friction alone (no viscosity), which reads only the pair's own inputs and the contact counts
+// (2 for particle 0 in every system).
+struct ThreeSpheres {
+  Simulation sim;
+  double r = 0.01, delta = 0.002, v0 = 1e-3;
+  // the radius of the +x and of the -x partner
+  void build(double r_plus, double r_minus) {
+    Material mat = kevlar_km2();
+    mat.bingham_yield_stress = 1.0;  // Mbar: the stick force, far below the cap tau A
+    sim.materials = {mat};
+    sim.params.contact.damping_ratio = 0;
+    sim.params.contact.friction.coulomb_coefficient = 0;
+    sim.params.skin = 0.02;
+    const double radius[3] = {r, r_plus, r_minus};
+    const double x[3] = {0, r + r_plus - delta, -(r + r_minus - delta)};
+    const double vy[3] = {v0, -v0, -2 * v0};
+    for (int k = 0; k < 3; ++k) {
+      ParticleInit pi;
+      pi.position = {x[k], 0, 0};
+      pi.semi_axes = {radius[k], radius[k], radius[k]};
+      pi.mass = 6.4e-6 * std::pow(radius[k] / r, 3);
+      pi.velocity = {0, vy[k], 0};
+      sim.particles.add(pi);
+    }
+    sim.set_fixed_dt(5e-4);
+    sim.initialize();
+  }
+  const ForceScratch::PairRecord& pair_with(int j) const {
+    for (int m = 0; m < sim.scratch.pair_count[0]; ++m) {
+      const auto& rec = sim.scratch.pair(sim.neighbors, 0, m);
+      if (rec.partner(0) == j) return rec;
+    }
+    ADD_FAILURE() << "no record of the pair (0, " << j << ")";
+    return sim.scratch.pair(sim.neighbors, 0, 0);
+  }
+};
+
+void expect_same_friction(const ForceScratch::PairRecord& a, const ForceScratch::PairRecord& b, const char* what) {
+  EXPECT_NE(a.fry, 0.0f) << what;  // (it slides: there is a friction force to compare)
+  EXPECT_EQ(a.frx, b.frx) << what; EXPECT_EQ(a.fry, b.fry) << what; EXPECT_EQ(a.frz, b.frz) << what;
+  EXPECT_EQ(a.fx, b.fx) << what; EXPECT_EQ(a.fy, b.fy) << what; EXPECT_EQ(a.fz, b.fz) << what;
+  EXPECT_EQ(a.tix, b.tix) << what; EXPECT_EQ(a.tiy, b.tiy) << what; EXPECT_EQ(a.tiz, b.tiz) << what;
+  EXPECT_EQ(a.tjx, b.tjx) << what; EXPECT_EQ(a.tjy, b.tjy) << what; EXPECT_EQ(a.tjz, b.tjz) << what;
+}
+}  // namespace
+
+TEST(ContactFriction, ABlockOfMixedParticleTypesGivesEachPairWhatABlockOfItsOwnTypesGives) {
+  const double r = 0.01, big = 0.013;
+  ThreeSpheres mixed, same_plus, same_minus;
+  mixed.build(r, big);       // (0, 1): two of one type; (0, 2): one of another: one mixed block
+  same_plus.build(r, r);     // (0, 1) beside a partner of its own type: a block of one pair of types
+  same_minus.build(big, big);  // (0, 2) beside a partner of the same other type
+  for (const ThreeSpheres* s : {&mixed, &same_plus, &same_minus}) {
+    ASSERT_EQ(s->sim.scratch.touching_pairs(), 2u);
+    ASSERT_EQ(s->sim.scratch.contacts[0], 2);
+  }
+  expect_same_friction(mixed.pair_with(1), same_plus.pair_with(1), "the pair of one type");
+  expect_same_friction(mixed.pair_with(2), same_minus.pair_with(2), "the pair of two types");
+  // and the two types do differ where the friction reads them (the compliance of the stick)
+  EXPECT_NE(mixed.pair_with(1).fry, mixed.pair_with(2).fry);
+}

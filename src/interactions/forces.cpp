@@ -502,9 +502,14 @@ template <bool kMinimumStick>
   o_nx = nrm.x; o_ny = nrm.y; o_nz = nrm.z;
   o_lev_i = lev_i; o_lev_j = lev_j;
 }
-template <bool kMinimumStick>
-void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std::size_t n) {
+// The type constants of a block whose pairs all join the same two particle types.
+struct PairTypes {
+  double imi, imj, iix, iiy, iiz, ijx, ijy, ijz, tau0, mred, mmin;
+};
+template <bool kMinimumStick, bool kUniform>
+void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std::size_t n, const PairTypes& types) {
   const ContactLaws L = laws;  // (a local copy: loads through the reference do not vectorise)
+  const PairTypes U = types;
   const double* __restrict a_gx = st.gx.data();
   const double* __restrict a_gy = st.gy.data();
   const double* __restrict a_gz = st.gz.data();
@@ -581,8 +586,8 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
     contact_one<kMinimumStick>(L, a_gx[c], a_gy[c], a_gz[c], a_tix[c], a_tiy[c], a_tiz[c], a_tjx[c], a_tjy[c],
         a_tjz[c], a_area[c], a_reff[c], a_rdi[c], a_rdj[c], a_peff[c], a_bulk[c], a_dx[c], a_dy[c], a_dz[c], a_vix[c],
         a_viy[c], a_viz[c], a_vjx[c], a_vjy[c], a_vjz[c], a_wix[c], a_wiy[c], a_wiz[c], a_wjx[c], a_wjy[c], a_wjz[c],
-        a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c], a_imi[c], a_imj[c], a_iix[c],
-        a_iiy[c], a_iiz[c], a_ijx[c], a_ijy[c], a_ijz[c], a_tau0[c], a_busy[c], a_mred[c], a_mmin[c], a_dT[c],
+        a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c], (kUniform ? U.imi : a_imi[c]), (kUniform ? U.imj : a_imj[c]), (kUniform ? U.iix : a_iix[c]),
+        (kUniform ? U.iiy : a_iiy[c]), (kUniform ? U.iiz : a_iiz[c]), (kUniform ? U.ijx : a_ijx[c]), (kUniform ? U.ijy : a_ijy[c]), (kUniform ? U.ijz : a_ijz[c]), (kUniform ? U.tau0 : a_tau0[c]), a_busy[c], (kUniform ? U.mred : a_mred[c]), (kUniform ? U.mmin : a_mmin[c]), a_dT[c],
         b_fx[c], b_fy[c], b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c],
         b_conducted[c], b_frx[c], b_fry[c], b_frz[c], b_nx[c], b_ny[c], b_nz[c], b_lev_i[c], b_lev_j[c]);
 }
@@ -622,6 +627,8 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         const std::size_t n = std::min<std::size_t>(Stage::kBlock, used - r0);
         ForceScratch::PairRecord* rec = recs + r0;
         // 1. Stage the block's inputs.
+        const std::uint32_t type_i0 = s.contact_type[rec[0].i], type_j0 = s.contact_type[rec[0].j];
+        bool same_types = true;
         for (std::size_t c = 0; c < n; ++c) {
           // The records run in the order of their lower particle i, and the hardware follows
           // it; the upper particle j is anywhere within the list's reach, so its entries are
@@ -648,28 +655,47 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           st.wjx[c] = s.wx[j]; st.wjy[c] = s.wy[j]; st.wjz[c] = s.wz[j];
           st.qiw[c] = p.qw[i]; st.qix[c] = p.qx[i]; st.qiy[c] = p.qy[i]; st.qiz[c] = p.qz[i];
           st.qjw[c] = p.qw[j]; st.qjx[c] = p.qx[j]; st.qjy[c] = p.qy[j]; st.qjz[c] = p.qz[j];
-          // the constants of both particles from their types (a particle that does not turn on
-          // its own, fixed or in a rigid body, adds no compliance: its inverse moments are 0 there)
-          const ForceScratch::ContactType& ti = types[s.contact_type[i]];
-          const ForceScratch::ContactType& tj = types[s.contact_type[j]];
-          st.imi[c] = ti.inv_inertial_mass; st.imj[c] = tj.inv_inertial_mass;
-          st.iix[c] = ti.iix; st.iiy[c] = ti.iiy; st.iiz[c] = ti.iiz;
-          st.ijx[c] = tj.iix; st.ijy[c] = tj.iiy; st.ijz[c] = tj.iiz;
-          st.tau0[c] = 0.5 * (ti.tau0 + tj.tau0);  // eq 5.36
+          same_types &= (s.contact_type[i] == type_i0) & (s.contact_type[j] == type_j0);
           st.busy[c] = static_cast<double>(std::max(1, std::max(s.contacts[i], s.contacts[j])));
-          // the stick masses of the law: the pair's reduced mass (the viscosity's), and the smaller
-          // mass for the minimum rule (only that rule reads it)
-          st.mred[c] = ContactFriction::stick_mass(StickMass::effective, ti.inertial_mass, tj.inertial_mass);
-          if (minimum_stick)
-            st.mmin[c] = ContactFriction::stick_mass(StickMass::minimum, ti.inertial_mass, tj.inertial_mass);
           st.dT[c] = p.temperature[j] - p.temperature[i];
+        }
+        // the constants of both particles from their types (a particle that does not turn on
+        // its own, fixed or in a rigid body, adds no compliance: its inverse moments are 0 there);
+        // staged per pair only where the block joins more than one pair of types
+        auto pair_types = [&](std::uint32_t a, std::uint32_t b) {
+          const ForceScratch::ContactType& ti = types[a];
+          const ForceScratch::ContactType& tj = types[b];
+          // the stick masses of the law: the pair's reduced mass (the viscosity's), and the
+          // smaller mass for the minimum rule (only that rule reads it)
+          return PairTypes{ti.inv_inertial_mass, tj.inv_inertial_mass, ti.iix, ti.iiy, ti.iiz, tj.iix, tj.iiy, tj.iiz,
+                           0.5 * (ti.tau0 + tj.tau0),  // eq 5.36
+                           ContactFriction::stick_mass(StickMass::effective, ti.inertial_mass, tj.inertial_mass),
+                           minimum_stick ? ContactFriction::stick_mass(StickMass::minimum, ti.inertial_mass, tj.inertial_mass) : 0.0};
+        };
+        const PairTypes uniform = pair_types(type_i0, type_j0);
+        if (!same_types) {
+          for (std::size_t c = 0; c < n; ++c) {
+            const PairTypes t = pair_types(s.contact_type[rec[c].i], s.contact_type[rec[c].j]);
+            st.imi[c] = t.imi; st.imj[c] = t.imj;
+            st.iix[c] = t.iix; st.iiy[c] = t.iiy; st.iiz[c] = t.iiz;
+            st.ijx[c] = t.ijx; st.ijy[c] = t.ijy; st.ijz[c] = t.ijz;
+            st.tau0[c] = t.tau0;
+            st.mred[c] = t.mred;
+            st.mmin[c] = t.mmin;
+          }
         }
         // 2. Every pair of the block in one vectorised loop, padded to whole vectors with copies
         //    of the first pair, so every pair takes the same (vector) path and rounds the same
         //    wherever it falls in its block.
         const std::size_t padded = (n + kLanes - 1) / kLanes * kLanes;
         for (std::size_t c = n; c < padded; ++c) st.copy(0, c);
-        if (minimum_stick) contact_block<true>(L, st, padded); else contact_block<false>(L, st, padded);
+        if (same_types) {
+          if (minimum_stick) contact_block<true, true>(L, st, padded, uniform);
+          else contact_block<false, true>(L, st, padded, uniform);
+        } else {
+          if (minimum_stick) contact_block<true, false>(L, st, padded, uniform);
+          else contact_block<false, false>(L, st, padded, uniform);
+        }
         // 3. The results into the records.
         for (std::size_t c = 0; c < n; ++c) {
           ForceScratch::PairRecord& ps = rec[c];
