@@ -502,7 +502,10 @@ template <bool kMinimumStick>
   o_nx = nrm.x; o_ny = nrm.y; o_nz = nrm.z;
   o_lev_i = lev_i; o_lev_j = lev_j;
 }
-// The type constants of a block whose pairs all join the same two particle types.
+// The type constants of a pair's two particles (ForceScratch::ContactType), as pass 2 reads them.
+// A block whose pairs all join the same two types (kUniform; most blocks, with one fabric) takes
+// them as scalars, not staged per pair: contacts 21.0-23.5 -> 19.5-20.5 ns per particle-step at
+// the full case's checkpoint (docs/performance.md).
 struct PairTypes {
   double imi, imj, iix, iiy, iiz, ijx, ijy, ijz, tau0, mred, mmin;
 };
@@ -586,8 +589,11 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
     contact_one<kMinimumStick>(L, a_gx[c], a_gy[c], a_gz[c], a_tix[c], a_tiy[c], a_tiz[c], a_tjx[c], a_tjy[c],
         a_tjz[c], a_area[c], a_reff[c], a_rdi[c], a_rdj[c], a_peff[c], a_bulk[c], a_dx[c], a_dy[c], a_dz[c], a_vix[c],
         a_viy[c], a_viz[c], a_vjx[c], a_vjy[c], a_vjz[c], a_wix[c], a_wiy[c], a_wiz[c], a_wjx[c], a_wjy[c], a_wjz[c],
-        a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c], (kUniform ? U.imi : a_imi[c]), (kUniform ? U.imj : a_imj[c]), (kUniform ? U.iix : a_iix[c]),
-        (kUniform ? U.iiy : a_iiy[c]), (kUniform ? U.iiz : a_iiz[c]), (kUniform ? U.ijx : a_ijx[c]), (kUniform ? U.ijy : a_ijy[c]), (kUniform ? U.ijz : a_ijz[c]), (kUniform ? U.tau0 : a_tau0[c]), a_busy[c], (kUniform ? U.mred : a_mred[c]), (kUniform ? U.mmin : a_mmin[c]), a_dT[c],
+        a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c],
+        kUniform ? U.imi : a_imi[c], kUniform ? U.imj : a_imj[c],
+        kUniform ? U.iix : a_iix[c], kUniform ? U.iiy : a_iiy[c], kUniform ? U.iiz : a_iiz[c],
+        kUniform ? U.ijx : a_ijx[c], kUniform ? U.ijy : a_ijy[c], kUniform ? U.ijz : a_ijz[c],
+        kUniform ? U.tau0 : a_tau0[c], a_busy[c], kUniform ? U.mred : a_mred[c], kUniform ? U.mmin : a_mmin[c], a_dT[c],
         b_fx[c], b_fy[c], b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c],
         b_conducted[c], b_frx[c], b_fry[c], b_frz[c], b_nx[c], b_ny[c], b_nz[c], b_lev_i[c], b_lev_j[c]);
 }
