@@ -58,7 +58,7 @@ int cmd_v50(const Opts& o) {
       job.args.push_back(s);
     }
     if (!o.quiet) fmt::print(stderr, "weft v50: run {} at {:.2f} m/s ({})\n", rows.size() + 1, vi, job.out_dir);
-    analysis::run_jobs(exe, jobs, 1);
+    analysis::run_jobs(exe, jobs, analysis::JobPlan{1, threads});
     rows.push_back(analysis::sweep_row(job, vi, base.fabric.layers));
     const auto& r = rows.back();
     if (!o.quiet)

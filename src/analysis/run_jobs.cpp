@@ -139,9 +139,9 @@ int run_process(const std::vector<std::string>& argv_in, const std::string& log_
   return -1;
 }
 
-void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, int parallel,
+void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, const JobPlan& plan,
               const std::function<void(const RunJob&)>& on_start, const std::function<void(const RunJob&)>& on_done) {
-  parallel = std::max(parallel, 1);
+  const int parallel = std::max(plan.jobs, 1);
   struct Running {
     std::size_t job;
     clock_type::time_point start;
@@ -150,10 +150,11 @@ void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, int parallel,
   std::map<pid_t, Running> running;
   // Each running job has a slot. Where OpenMP binds threads (OMP_PROC_BIND, OMP_PLACES: it has
   // places), a child binds its threads too, from the first CPU it may use, so each slot starts
-  // its jobs on CPUs of its own (cpu_affinity.hpp); otherwise every child may use every CPU.
+  // its jobs on CPUs of its own, as many as the job has threads (cpu_affinity.hpp); otherwise
+  // every child may use every CPU.
   const std::vector<int> cpus = started_cpus();
   const bool binding = omp_get_num_places() > 0;
-  const int per_slot = std::max(1, static_cast<int>(cpus.size()) / parallel);
+  const int per_slot = std::max(plan.threads, 1);
   std::vector<char> slot_busy(static_cast<std::size_t>(parallel), 0);
   std::size_t next = 0;
   while (next < jobs.size() || !running.empty()) {

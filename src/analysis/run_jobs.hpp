@@ -53,9 +53,10 @@ std::string self_executable();
 // could not be started.
 int run_process(const std::vector<std::string>& argv, const std::string& log_path = "");
 
-// Runs every job (in order of the vector, `parallel` at a time) and fills in their results.
+// Runs every job (in order of the vector, plan.jobs at a time, each with plan.threads threads: the
+// width of its CPU slot where OpenMP binds threads) and fills in their results.
 // on_start / on_done are called in the parent as jobs start and end (may be empty).
-void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, int parallel,
+void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, const JobPlan& plan,
               const std::function<void(const RunJob&)>& on_start = {},
               const std::function<void(const RunJob&)>& on_done = {});
 

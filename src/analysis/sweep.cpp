@@ -116,7 +116,7 @@ std::vector<SweepRow> run_sweep(const std::string& exe, const SweepOptions& o) {
     else
       fmt::print(stderr, "weft sweep: [{}/{}] {}: failed ({})\n", done, jobs.size(), j.out_dir, j.message);
   };
-  run_jobs(exe, jobs, o.plan.jobs, on_start, on_done);
+  run_jobs(exe, jobs, o.plan, on_start, on_done);
 
   std::vector<SweepRow> rows;
   for (std::size_t i = 0; i < jobs.size(); ++i) rows.push_back(sweep_row(jobs[i], o.velocities_m_s[i], layers[i]));

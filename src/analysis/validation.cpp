@@ -379,7 +379,7 @@ void run_validation_cases(const std::string& exe, std::vector<ValidationCase>& c
     else
       fmt::print(stderr, "weft validate: [{}/{}] {}: failed ({})\n", done, jobs.size(), j.out_dir, j.message);
   };
-  run_jobs(exe, jobs, plan.jobs, on_start, on_done);
+  run_jobs(exe, jobs, plan, on_start, on_done);
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     ValidationCase& c = cases[job_case[k]];
     const RunJob& j = jobs[k];

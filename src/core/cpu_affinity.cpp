@@ -46,9 +46,9 @@ std::vector<int> slot_cpus(const std::vector<int>& started, int slot, int thread
   if (started.empty()) return cpus;
   const std::size_t n = started.size(), t = static_cast<std::size_t>(std::max(threads, 1));
   if (t >= n) return started;
+  // (t < n consecutive places round the ring: t distinct CPUs)
   for (std::size_t k = 0; k < t; ++k) cpus.push_back(started[(static_cast<std::size_t>(std::max(slot, 0)) * t + k) % n]);
   std::sort(cpus.begin(), cpus.end());
-  cpus.erase(std::unique(cpus.begin(), cpus.end()), cpus.end());
   return cpus;
 }
 

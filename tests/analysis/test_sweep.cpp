@@ -86,7 +86,7 @@ TEST(Sweep, JobRunnerRecordsFailuresWithoutStopping) {
   jobs[2].args = {"-c", "kill -9 $$"};
   jobs[2].out_dir = (dir / "c").string();
   int started = 0, finished = 0;
-  wa::run_jobs("/bin/sh", jobs, 2, [&](const wa::RunJob&) { ++started; }, [&](const wa::RunJob&) { ++finished; });
+  wa::run_jobs("/bin/sh", jobs, wa::JobPlan{2, 1}, [&](const wa::RunJob&) { ++started; }, [&](const wa::RunJob&) { ++finished; });
   EXPECT_EQ(started, 3);
   EXPECT_EQ(finished, 3);
   EXPECT_EQ(jobs[0].exit_code, 0);
