@@ -53,6 +53,7 @@ json bench_report(const Simulation& sim, int steps, int threads, double wall) {
           {"longest_row", sim.neighbors.longest_row()},
           {"bytes_per_particle", bytes / n},
           {"huge_pages", huge_pages_report()},
+          {"thread_shares", thread_shares_report(sim)},
           {"phase_ns_per_particle_step", phase_profile(sim, steps)}};
 }
 

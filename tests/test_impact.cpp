@@ -1,5 +1,6 @@
 // Small end-to-end impacts with known outcomes, and energy conservation of a whole impact.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "core/units.hpp"
 #include "io/scenario.hpp"
@@ -85,4 +86,47 @@ TEST(Impact, SkippedCompressionUpdatesChangeNothing) {
   EXPECT_GT(skipped, 100 * a.size());  // most of the updates were skipped
   EXPECT_GT(heat, 0);                  // and heat was deposited, which must undo the skip
   EXPECT_GT(skipping.scratch.touching_pairs(), 100u);
+}
+
+// The integrator's, the damage, the bar and the heat loops cut their ranges among the threads by
+// the threads' measured speeds (ThreadSplit). Where the cuts fall must change nothing: two runs
+// with the cuts held far apart, one each way, and one whose cuts move freely, are the same to the
+// bit through contact, heating and failure, in the state and in the sums of the energy ledger.
+TEST(Impact, HowTheLoopsAreCutAmongTheThreadsChangesNoResult) {
+  if (omp_get_max_threads() < 2) GTEST_SKIP() << "needs two OpenMP threads";
+  const Scenario s = small_patch(600, 30);
+  Simulation first_heavy(s), last_heavy(s), moving(s);
+  first_heavy.hold_thread_shares({0.85, 0.15});
+  last_heavy.hold_thread_shares({0.15, 0.85});
+  ASSERT_GT(first_heavy.particles.size(), 8 * ThreadSplit::kGrain);  // cuts far apart, in grains
+  for (int k = 0; k < 400; ++k) {
+    first_heavy.step();
+    last_heavy.step();
+    moving.step();
+    ASSERT_EQ(first_heavy.translational_kinetic(), last_heavy.translational_kinetic()) << "step " << k;
+    ASSERT_EQ(first_heavy.translational_kinetic(), moving.translational_kinetic()) << "step " << k;
+  }
+  for (const Simulation* other : {&last_heavy, &moving}) {
+    const auto& a = first_heavy.particles;
+    const auto& b = other->particles;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
+      ASSERT_EQ(a.vz[i], b.vz[i]) << "particle " << i;
+      ASSERT_EQ(a.qw[i], b.qw[i]) << "particle " << i;
+      ASSERT_EQ(a.lx[i], b.lx[i]) << "particle " << i;
+      ASSERT_EQ(a.internal_energy[i], b.internal_energy[i]) << "particle " << i;
+      ASSERT_EQ(a.damage[i], b.damage[i]) << "particle " << i;
+      ASSERT_EQ(a.failure_strain[i], b.failure_strain[i]) << "particle " << i;
+    }
+    const EnergyLedger ea = first_heavy.energy(), eb = other->energy();
+    EXPECT_EQ(ea.dissipated_damage, eb.dissipated_damage);
+    EXPECT_EQ(ea.dissipated_viscous, eb.dissipated_viscous);
+    EXPECT_EQ(ea.dissipated_friction, eb.dissipated_friction);
+    EXPECT_EQ(ea.target_kinetic, eb.target_kinetic);
+  }
+  // the run did what the check needs: contact, friction heat and failure
+  const EnergyLedger e = first_heavy.energy();
+  EXPECT_GT(e.dissipated_friction, 0);
+  EXPECT_GT(e.dissipated_damage, 0);
+  EXPECT_GT(first_heavy.failed_particles(), 0);
 }

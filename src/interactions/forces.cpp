@@ -784,34 +784,39 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
   const std::array<const double*, 9> j_arrays{p.x.data(),  p.y.data(),  p.z.data(),      p.qw.data(),
                                               p.qx.data(), p.qy.data(), p.qz.data(),     p.damage.data(),
                                               s.damage_increment.data()};
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b) {
-    if (b + kBarAhead < nb) {
-      const std::int32_t ja = bonds.bj[b + kBarAhead];
-      for (const double* a : j_arrays) __builtin_prefetch(a + ja);
+  // (one range of bars per thread, cut by the threads' speeds: ThreadSplit)
+#pragma omp parallel
+  {
+    const SplitPart part(s.bar_split, nb);
+    for (std::size_t b = part.first; b < part.last; ++b) {
+      if (b + kBarAhead < nb) {
+        const std::int32_t ja = bonds.bj[b + kBarAhead];
+        for (const double* a : j_arrays) __builtin_prefetch(a + ja);
+      }
+      const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
+      const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+      const double l = norm(d);
+      const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
+      const double dmg = BondTable::damage_of(p.damage, i, j);  // eq 4.31
+      const double eps = TensionBar::strain(l, l0);          // eq 4.30
+      const double T = TensionBar::tension(V0, E, dmg, l, l0);
+      const Vec3 f = d * (l > 0 ? T / l : 0.0);              // on i; -f on j (T >= 0)
+      const Quat ei = p.orientation(i);
+      const Quat ej = p.orientation(j);
+      const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
+      s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
+      s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
+      s.bar_strain[b] = eps;
+      const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
+      double heat = 0.0;
+      if (dd > 0) {
+        const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
+        heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
+      }
+      s.bar_heat[b] = heat;
     }
-    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
-    const Vec3 d{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-    const double l = norm(d);
-    const double l0 = bonds.l0[b], V0 = bonds.V0[b], E = bonds.E[b], mu = bonds.mu[b];
-    const double dmg = BondTable::damage_of(p.damage, i, j);  // eq 4.31
-    const double eps = TensionBar::strain(l, l0);          // eq 4.30
-    const double T = TensionBar::tension(V0, E, dmg, l, l0);
-    const Vec3 f = d * (l > 0 ? T / l : 0.0);              // on i; -f on j (T >= 0)
-    const Quat ei = p.orientation(i);
-    const Quat ej = p.orientation(j);
-    const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
-    s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
-    s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
-    s.bar_strain[b] = eps;
-    const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
-    double heat = 0.0;
-    if (dd > 0) {
-      const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
-      heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
-    }
-    s.bar_heat[b] = heat;
   }
+  s.bar_split.rebalance();
   // Pass B, per particle: gather its bars (each particle writes only itself), in two loops of
   // fewer arrays each: forces and torques, then strain, heat and stiffness. The particles past
   // the last one with a bar (a rigid body's) get what their gather would give, in plain fills.
@@ -824,8 +829,9 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     }
 #pragma omp for schedule(static) nowait
     for (std::size_t i = n; i < p.size(); ++i) p.stiffness[i] = s.bar_k[i];
-#pragma omp for schedule(static) nowait
-    for (std::size_t i = 0; i < n; ++i) {
+    // (one range of particles per thread for both loops, cut by the threads' speeds: ThreadSplit)
+    const SplitPart part(s.bar_gather_split, n);
+    for (std::size_t i = part.first; i < part.last; ++i) {
       const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
       Vec3 f{}, t{};
       for (std::int32_t h = b0; h < b1; ++h) {
@@ -841,9 +847,7 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
       p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
       p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
     }
-    // (the same static split: each thread's particles as above)
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = part.first; i < part.last; ++i) {
       const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
       double eps_sum = 0, heat = 0;
       for (std::int32_t h = b0; h < b1; ++h) {
@@ -856,6 +860,7 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
       s.heat_damage[i] = heat;
     }
   }
+  s.bar_gather_split.rebalance();
 }
 
 void init_bar_stiffness(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty,

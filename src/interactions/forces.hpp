@@ -21,6 +21,9 @@ namespace weft {
 
 // Per-step scratch that must not be reallocated in the time-step loop.
 struct ForceScratch {
+  // The cuts of the bar passes among the threads, A over the bars and B over the particles, by
+  // the threads' measured speeds (ThreadSplit; they change no result).
+  ThreadSplit bar_split, bar_gather_split;
   std::vector<double> reach;                          // max semi-axis
   std::vector<double> damage_increment;               // this step's damage increase per particle
   std::vector<double> heat_damage, heat_viscous;      // this step's heat per particle (friction's: friction_heat_of)

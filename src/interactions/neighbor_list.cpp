@@ -113,13 +113,26 @@ std::size_t NeighborList::split(int t, int nt) const {
   const std::size_t n = rows();
   if (t <= 0 || n == 0) return 0;
   if (t >= nt) return n;
+  return first_at_cost(cost_before(n) * t / nt);
+}
+
+std::size_t NeighborList::split_at(double fraction) const {
+  const std::size_t n = rows();
+  if (!(fraction > 0) || n == 0) return 0;
+  if (fraction >= 1) return n;
+  return first_at_cost(static_cast<std::int64_t>(fraction * static_cast<double>(cost_before(n))));
+}
+
+std::int64_t NeighborList::cost_before(std::size_t i) const {
   // offset_ is the prefix sum of the row lengths
-  auto cost = [&](std::size_t i) { return offset_[i] + kParticleCost * static_cast<std::int64_t>(i); };
-  const std::int64_t target = cost(n) * t / nt;
-  std::size_t lo = 0, hi = n;  // the first i with cost(i) >= target
+  return offset_[i] + kParticleCost * static_cast<std::int64_t>(i);
+}
+
+std::size_t NeighborList::first_at_cost(std::int64_t target) const {
+  std::size_t lo = 0, hi = rows();  // the first i with cost_before(i) >= target
   while (lo < hi) {
     const std::size_t mid = lo + (hi - lo) / 2;
-    if (cost(mid) < target) lo = mid + 1; else hi = mid;
+    if (cost_before(mid) < target) lo = mid + 1; else hi = mid;
   }
   return lo;
 }
@@ -131,14 +144,18 @@ bool NeighborList::needs_rebuild(const ParticleState& p, double now) const {
   if (horizon_ > 0 && since >= horizon_) return true;  // past the horizon the prediction vouches for nothing
   const double ahead = since - 0.5 * horizon_;  // time from mid-horizon (negative before it)
   int flag = 0;
-#pragma omp parallel for reduction(| : flag) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    // away from where its velocity at the build would have taken it
-    const double dx = p.x[i] - (xb_[i] + vxb_[i] * ahead), dy = p.y[i] - (yb_[i] + vyb_[i] * ahead);
-    const double dz = p.z[i] - (zb_[i] + vzb_[i] * ahead);
-    const double h = static_cast<double>(hb_[i]) - kSlack;
-    if (dx * dx + dy * dy + dz * dz > h * h) flag |= 1;
+#pragma omp parallel reduction(| : flag)
+  {
+    const SplitPart part(check_split_, n);  // (one range per thread, by the threads' speeds)
+    for (std::size_t i = part.first; i < part.last; ++i) {
+      // away from where its velocity at the build would have taken it
+      const double dx = p.x[i] - (xb_[i] + vxb_[i] * ahead), dy = p.y[i] - (yb_[i] + vyb_[i] * ahead);
+      const double dz = p.z[i] - (zb_[i] + vzb_[i] * ahead);
+      const double h = static_cast<double>(hb_[i]) - kSlack;
+      if (dx * dx + dy * dy + dz * dz > h * h) flag |= 1;
+    }
   }
+  check_split_.rebalance();
   return flag != 0;
 }
 

@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/thread_split.hpp"
 #include "interactions/bond_table.hpp"
 #include "solver/particle_state.hpp"
 
@@ -66,6 +67,11 @@ class NeighborList {
   // fixed cost per particle) balance. The pairs crowd where the projectile is, so equal particle
   // counts would leave a thread idle.
   std::pair<std::size_t, std::size_t> share(int t, int nt) const { return {split(t, nt), split(t + 1, nt)}; }
+  // The first particle after a share `fraction` (0 to 1) of the same cost: split(t, nt) is
+  // split_at(t / nt) to within one particle.
+  std::size_t split_at(double fraction) const;
+  // The cut of needs_rebuild's loop among the threads (ThreadSplit; it changes no result).
+  ThreadSplit& check_split() const { return check_split_; }
   std::size_t slots() const { return list_.size(); }
   int longest_row() const { return longest_row_; }
   std::size_t pairs() const;  // total row entries (each pair counted twice)
@@ -83,6 +89,9 @@ class NeighborList {
   std::vector<std::uint32_t> upper_slot_;
   static constexpr std::int64_t kParticleCost = 4;  // a particle's own work, in listed entries
   std::size_t split(int t, int nt) const;  // the first particle of thread t's share
+  std::int64_t cost_before(std::size_t i) const;  // the listed entries and particle costs of rows 0..i-1
+  std::size_t first_at_cost(std::int64_t target) const;
+  mutable ThreadSplit check_split_;  // (a schedule, not state: needs_rebuild stays const)
   // Each particle's predicted path at the last build (its position at mid-horizon and its
   // velocity) and its h_i, in single precision: the rebuild test keeps a margin (kSlack) larger
   // than their rounding, so it stays conservative.

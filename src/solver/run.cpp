@@ -209,6 +209,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["wall_seconds"] = wall;
   out["threads"] = st.threads;
   out["cpus"] = started_cpus();  // where its threads may run (cpu_affinity.hpp)
+  out["thread_shares"] = thread_shares_report(sim);  // how the loops ended up cut (thread_split.hpp)
   out["ns_per_particle_step"] =
       sim.steps() > 0 ? wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
   out["phase_ns_per_particle_step"] = phase_profile(sim, sim.steps() - steps_at_start);  // this process's steps
@@ -293,10 +294,16 @@ nlohmann::json phase_profile(const Simulation& sim, long steps) {
   return phases;
 }
 
+nlohmann::json thread_shares_report(const Simulation& sim) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [loop, shares] : sim.thread_shares()) out[loop] = shares;
+  return out;
+}
+
 bool is_timing_key(const std::string& key) {
   // neighbour-list builds count the list's history (a resumed run rebuilds it), not the physics
   return key == "wall_seconds" || key == "ns_per_particle_step" || key == "neighbor_list_builds" || key == "snapshots" ||
-         key == "checkpoints" || key == "phase_ns_per_particle_step" || key == "cpus";
+         key == "checkpoints" || key == "phase_ns_per_particle_step" || key == "cpus" || key == "thread_shares";
 }
 
 nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {

@@ -52,5 +52,7 @@ nlohmann::json phase_profile(const Simulation& sim, long steps);
 // Keys of summary.json that measure the machine rather than the physics (excluded when comparing
 // a resumed run with an uninterrupted one).
 bool is_timing_key(const std::string& key);
+// Each loop cut by the threads' speeds, with its threads' shares now (ThreadSplit).
+nlohmann::json thread_shares_report(const Simulation& sim);
 
 }  // namespace weft

@@ -180,6 +180,11 @@ void Simulation::initialize() {
   }
   scratch.resize_particles(n);
   scratch.resize_bars(bonds.bars());
+  grain_partial_.assign(3 * grains_of(n), 0.0);
+  if (!splits_.kick.held()) {
+    const int nt = omp_get_max_threads();
+    for (ThreadSplit* split : thread_splits()) split->reset(nt);
+  }
   ForceScratch::ContactTypeIndex type_index;
   for (std::size_t i = 0; i < n; ++i) {
     scratch.reach[i] = std::max({particles.ax[i], particles.ay[i], particles.az[i]});
@@ -244,6 +249,25 @@ void Simulation::initialize() {
   initialized_ = true;
 }
 
+std::vector<ThreadSplit*> Simulation::thread_splits() {
+  return {&splits_.kick_drift, &splits_.damage, &splits_.kick, &splits_.heat, &scratch.bar_split,
+          &scratch.bar_gather_split, &neighbors.check_split()};
+}
+
+std::vector<std::pair<const char*, std::vector<double>>> Simulation::thread_shares() const {
+  return {{"kick_drift", splits_.kick_drift.shares()},    {"damage", splits_.damage.shares()},
+          {"neighbor_check", neighbors.check_split().shares()}, {"bars", scratch.bar_split.shares()},
+          {"bar_gather", scratch.bar_gather_split.shares()}, {"kick", splits_.kick.shares()},
+          {"heat", splits_.heat.shares()}};
+}
+
+void Simulation::hold_thread_shares(const std::vector<double>& shares) {
+  for (ThreadSplit* split : thread_splits()) {
+    if (shares.empty()) split->release();
+    else split->hold(shares);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Forces.
 void Simulation::compute_forces(PhaseClock* clock) {
@@ -290,7 +314,6 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   const std::size_t n = p.size();
   compute_friction_heat(p, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::friction_heat);
-  double hd = 0, hv = 0, hf = 0;
   // The gather of each particle's friction heat waits on its pair records (the pair and its heat,
   // one cache line since the record's fields were reordered, two for the one record in eight
   // that straddles a line); the first record of the particle 16 rows on is fetched ahead. In one
@@ -300,29 +323,51 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   // Each thread a contiguous range balanced by the listed pairs (NeighborList::share), not an
   // equal count: a rigid body's particles come last and most take little here (a third of the
   // benchmark patch's particles, and the thread that had them waited for the other).
-#pragma omp parallel reduction(+ : hd, hv, hf)
+  // The range's cuts then move by the threads' measured speeds (ThreadSplit, in the same measure
+  // of cost). The three sums are summed per grain of particles, then grain by grain.
+  const std::size_t grains = grains_of(n);
+  if (grain_partial_.size() < 3 * grains) grain_partial_.resize(3 * grains);  // (sized at initialize)
+  double* __restrict grain_hd = grain_partial_.data();
+  double* __restrict grain_hv = grain_hd + grains;
+  double* __restrict grain_hf = grain_hv + grains;
+#pragma omp parallel
   {
-    const auto [i0, i1] = neighbors.share(omp_get_thread_num(), omp_get_num_threads());
-    for (std::size_t i = i0; i < i1; ++i) {
-      if (i + kAhead < n && scratch.pair_count[i + kAhead] > 0) {
-        const ForceScratch::PairRecord& r = scratch.pair(neighbors, i + kAhead, 0);
-        __builtin_prefetch(&r.i);
-        __builtin_prefetch(&r.friction_heat);
+    const SplitPart part(splits_.heat, n, [&](double f) { return neighbors.split_at(f); });
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      double damage = 0, viscous = 0, friction_sum = 0;
+      for (std::size_t i = g0; i < g1; ++i) {
+        if (i + kAhead < n && scratch.pair_count[i + kAhead] > 0) {
+          const ForceScratch::PairRecord& r = scratch.pair(neighbors, i + kAhead, 0);
+          __builtin_prefetch(&r.i);
+          __builtin_prefetch(&r.friction_heat);
+        }
+        const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, i) : 0.0;
+        const double q = scratch.heat_damage[i] + scratch.heat_viscous[i] + friction +
+                         scratch.heat_conduction[i];  // conducted heat moves between particles (eq 4.47)
+        damage += scratch.heat_damage[i];
+        viscous += scratch.heat_viscous[i];
+        friction_sum += friction;
+        if (q != 0) {
+          scratch.eos_current[i] = 0;  // the pressure follows the energy at the next update
+          p.internal_energy[i] += q;
+          p.heat[i] += q;
+          const Material& m = materials[p.material[i]];
+          p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
+        }
       }
-      const double friction = scratch.pair_count[i] > 0 ? friction_heat_of(p, neighbors, scratch, i) : 0.0;
-      const double q = scratch.heat_damage[i] + scratch.heat_viscous[i] + friction +
-                       scratch.heat_conduction[i];  // conducted heat moves between particles (eq 4.47)
-      hd += scratch.heat_damage[i];
-      hv += scratch.heat_viscous[i];
-      hf += friction;
-      if (q != 0) {
-        scratch.eos_current[i] = 0;  // the pressure follows the energy at the next update
-        p.internal_energy[i] += q;
-        p.heat[i] += q;
-        const Material& m = materials[p.material[i]];
-        p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
-      }
+      const std::size_t g = g0 / ThreadSplit::kGrain;
+      grain_hd[g] = damage;
+      grain_hv[g] = viscous;
+      grain_hf[g] = friction_sum;
     }
+  }
+  splits_.heat.rebalance();
+  double hd = 0, hv = 0, hf = 0;
+  for (std::size_t g = 0; g < grains; ++g) {
+    hd += grain_hd[g];
+    hv += grain_hv[g];
+    hf += grain_hf[g];
   }
   c_.dissipated_damage += hd;
   c_.dissipated_viscous += hv;
@@ -358,23 +403,29 @@ void Simulation::update_damage() {
   std::uint8_t* __restrict failing = p.failing.data();
   // Branch-free, so it vectorises: every value is computed and a particle that is not fabric
   // keeps its own.
-#pragma omp parallel for simd simdlen(8) schedule(static) firstprivate(failure, damage)
-  for (std::size_t i = 0; i < n; ++i) {
-    const bool is_fabric = kind[i] == fabric;
-    const double eps = eps_now[i];
-    const double rate = (eps - eps_prev[i]) / dt;
-    eps_prev[i] = is_fabric ? eps : eps_prev[i];
-    const double ef = failure.advance(eps_f[i], rate, dt);  // eq 4.55
-    eps_f[i] = is_fabric ? ef : eps_f[i];
-    // eq 4.41, or the melt/char temperature (melt: +inf where melt failure is off)
-    // (bitwise, not short-circuit, operators: no branch)
-    const bool fails = (failing[i] != 0) | (is_fabric & ((eps > ef) | (temperature[i] >= melt[material[i]])));
-    failing[i] = fails ? 1 : 0;
-    const bool grows = is_fabric & fails & (dmg[i] < 1.0);
-    const double d = damage.advance(dmg[i]);  // eq 4.43
-    increment[i] = grows ? d - dmg[i] : 0.0;
-    dmg[i] = grows ? d : dmg[i];
+  // (one range per thread, cut by the threads' speeds: ThreadSplit)
+#pragma omp parallel firstprivate(failure, damage)
+  {
+    const SplitPart part(splits_.damage, n);
+#pragma omp simd simdlen(8)
+    for (std::size_t i = part.first; i < part.last; ++i) {
+      const bool is_fabric = kind[i] == fabric;
+      const double eps = eps_now[i];
+      const double rate = (eps - eps_prev[i]) / dt;
+      eps_prev[i] = is_fabric ? eps : eps_prev[i];
+      const double ef = failure.advance(eps_f[i], rate, dt);  // eq 4.55
+      eps_f[i] = is_fabric ? ef : eps_f[i];
+      // eq 4.41, or the melt/char temperature (melt: +inf where melt failure is off)
+      // (bitwise, not short-circuit, operators: no branch)
+      const bool fails = (failing[i] != 0) | (is_fabric & ((eps > ef) | (temperature[i] >= melt[material[i]])));
+      failing[i] = fails ? 1 : 0;
+      const bool grows = is_fabric & fails & (dmg[i] < 1.0);
+      const double d = damage.advance(dmg[i]);  // eq 4.43
+      increment[i] = grows ? d - dmg[i] : 0.0;
+      dmg[i] = grows ? d : dmg[i];
+    }
   }
+  splits_.damage.rebalance();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -402,36 +453,53 @@ double Simulation::kick(double h) {
   // Branch-free so they vectorise: a particle that does not move (fixed, or carried by a rigid
   // body) kicks by 0 and adds nothing to the sums (its scratch.w* are set elsewhere). Each loop
   // takes its part of the stable step's omega^2 (stable_dt) while the particle is at hand.
-  // Translation (10 arrays):
-#pragma omp parallel for simd schedule(static) reduction(+ : ke) reduction(max : wt2)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-    wt2 = std::max(wt2, on * translational_omega2(stiff[i], inv_m[i]));
-    const double a = h * on * inv_m[i];
-    vx[i] += a * fx[i];
-    vy[i] += a * fy[i];
-    vz[i] += a * fz[i];
-    ke += on * m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+  // One range of particles per thread, cut by the threads' speeds (ThreadSplit), for both loops;
+  // the kinetic energy summed per grain of particles, then grain by grain (the same sum for any
+  // cut and any number of threads).
+  const std::size_t grains = grains_of(n);
+  if (grain_partial_.size() < 3 * grains) grain_partial_.resize(3 * grains);  // (sized at initialize)
+  double* __restrict grain_ke = grain_partial_.data();
+#pragma omp parallel reduction(max : wt2, wr2)
+  {
+    const SplitPart part(splits_.kick, n);
+    // Translation (10 arrays):
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      double sum = 0;
+#pragma omp simd reduction(+ : sum) reduction(max : wt2)
+      for (std::size_t i = g0; i < g1; ++i) {
+        const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+        wt2 = std::max(wt2, on * translational_omega2(stiff[i], inv_m[i]));
+        const double a = h * on * inv_m[i];
+        vx[i] += a * fx[i];
+        vy[i] += a * fy[i];
+        vz[i] += a * fz[i];
+        sum += on * m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+      }
+      grain_ke[g0 / ThreadSplit::kGrain] = sum;
+    }
+    // Rotation (18 arrays):
+#pragma omp simd reduction(max : wr2)
+    for (std::size_t i = part.first; i < part.last; ++i) {
+      const double on = static_cast<double>(mobile[i]);
+      wr2 = std::max(wr2, on * rotational_omega2(rstiff[i], iix[i], iiy[i], iiz[i]));
+      const double hh = h * on;
+      // world torque -> body frame: tb = q^* t q
+      const Quat q{qw[i], qx[i], qy[i], qz[i]};
+      const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
+      lx[i] += hh * tb.x;
+      ly[i] += hh * tb.y;
+      lz[i] += hh * tb.z;
+      // The angular velocity that goes with L(n+1) for the friction heat: R diag(1/I) (L + R^T tau h)
+      // = omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)).
+      const Vec3 dw = rotate(q, {hh * iix[i] * tb.x, hh * iiy[i] * tb.y, hh * iiz[i] * tb.z});
+      wx[i] += dw.x;
+      wy[i] += dw.y;
+      wz[i] += dw.z;
+    }
   }
-  // Rotation (18 arrays):
-#pragma omp parallel for simd schedule(static) reduction(max : wr2)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double on = static_cast<double>(mobile[i]);
-    wr2 = std::max(wr2, on * rotational_omega2(rstiff[i], iix[i], iiy[i], iiz[i]));
-    const double hh = h * on;
-    // world torque -> body frame: tb = q^* t q
-    const Quat q{qw[i], qx[i], qy[i], qz[i]};
-    const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
-    lx[i] += hh * tb.x;
-    ly[i] += hh * tb.y;
-    lz[i] += hh * tb.z;
-    // The angular velocity that goes with L(n+1) for the friction heat: R diag(1/I) (L + R^T tau h)
-    // = omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)).
-    const Vec3 dw = rotate(q, {hh * iix[i] * tb.x, hh * iiy[i] * tb.y, hh * iiz[i] * tb.z});
-    wx[i] += dw.x;
-    wy[i] += dw.y;
-    wz[i] += dw.z;
-  }
+  splits_.kick.rebalance();
+  ke = grain_sum(grain_partial_, grains);
   const double wmax2 = std::max(wt2, wr2);
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);
@@ -478,43 +546,51 @@ void Simulation::kick_drift(double hk, double hd) {
   const std::uint8_t* __restrict fixed = p.fixed.data();
   double* __restrict wx = scratch.wx.data(); double* __restrict wy = scratch.wy.data(); double* __restrict wz = scratch.wz.data();
   double checksum = 0;  // NaN or infinity anywhere in the new positions or momenta shows here
-  // Translation (11 arrays):
-#pragma omp parallel for simd schedule(static) reduction(+ : checksum)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-    const double a = hk * on * inv_m[i];
-    vx[i] += a * fx[i];
-    vy[i] += a * fy[i];
-    vz[i] += a * fz[i];
-    const double hi = hd * on;
-    x[i] += hi * vx[i];
-    y[i] += hi * vy[i];
-    z[i] += hi * vz[i];
-    checksum += x[i] + y[i] + z[i];
+  // One range of particles per thread, cut by the threads' speeds (ThreadSplit), for both loops
+  // (a thread goes from the one to the other without waiting).
+#pragma omp parallel reduction(+ : checksum)
+  {
+    const SplitPart part(splits_.kick_drift, n);
+    const std::size_t i0 = part.first, i1 = part.last;
+    // Translation (11 arrays):
+#pragma omp simd reduction(+ : checksum)
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+      const double a = hk * on * inv_m[i];
+      vx[i] += a * fx[i];
+      vy[i] += a * fy[i];
+      vz[i] += a * fz[i];
+      const double hi = hd * on;
+      x[i] += hi * vx[i];
+      y[i] += hi * vy[i];
+      z[i] += hi * vz[i];
+      checksum += x[i] + y[i] + z[i];
+    }
+    // Rotation (17 arrays), and with the new orientation at hand, the world angular velocities
+    // (body particles get their body's in compute_forces):
+#pragma omp simd reduction(+ : checksum)
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double on = static_cast<double>(mobile[i]);
+      // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
+      const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
+      const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
+      const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
+      const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
+      const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
+      const double hkr = hk * on;
+      double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
+      const double hi = hd * on;
+      checksum += Lx + Ly + Lz;
+      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
+      rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+      qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
+      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+      const Vec3 om = world_angular_velocity({qw_, qx_, qy_, qz_}, {Lx, Ly, Lz}, {iix[i], iiy[i], iiz[i]});
+      const bool f = fixed[i] != 0;
+      wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
+    }
   }
-  // Rotation (17 arrays), and with the new orientation at hand, the world angular velocities
-  // (body particles get their body's in compute_forces):
-#pragma omp parallel for simd schedule(static) reduction(+ : checksum)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double on = static_cast<double>(mobile[i]);
-    // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
-    const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
-    const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-    const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
-    const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
-    const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
-    const double hkr = hk * on;
-    double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
-    const double hi = hd * on;
-    checksum += Lx + Ly + Lz;
-    double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
-    rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
-    qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
-    lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-    const Vec3 om = world_angular_velocity({qw_, qx_, qy_, qz_}, {Lx, Ly, Lz}, {iix[i], iiy[i], iiz[i]});
-    const bool f = fixed[i] != 0;
-    wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
-  }
+  splits_.kick_drift.rebalance();
   for (auto& b : bodies) {
     b.velocity += b.force * (hk / b.mass);
     b.angular_momentum += rotate(b.orientation.conj(), b.torque) * hk;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_split.hpp"
 #include "geometry/fixture.hpp"
 #include "geometry/weave.hpp"
 #include "geometry/woven_geometry.hpp"
@@ -115,6 +116,11 @@ class Simulation {
   const PhaseTimes& phase_times() const { return times_; }
   void reset_phase_times() { times_ = PhaseTimes{}; }
   void restore_counters(const SimulationCounters& c) { c_ = c; }
+  // For tests: every loop balanced by measurement (ThreadSplit) cut by these shares from now on,
+  // and no longer rebalanced (empty: back to equal shares, rebalanced again).
+  void hold_thread_shares(const std::vector<double>& shares);
+  // Each balanced loop's name and its threads' shares now (summary.json, `weft bench --json`).
+  std::vector<std::pair<const char*, std::vector<double>>> thread_shares() const;
   void after_restore();
 
   EnergyLedger energy() const;
@@ -147,6 +153,7 @@ class Simulation {
   void kick_drift(double hk, double hd);
   void sync_bodies();
   double stable_dt() const;
+  std::vector<ThreadSplit*> thread_splits();  // every loop's cut among the threads
 
   SimulationCounters c_;
   PhaseTimes times_;
@@ -157,6 +164,13 @@ class Simulation {
   std::size_t mobile_end_ = 0, fabric_end_ = 0;
   std::vector<double> melt_temperature_;  // per material, set by update_damage (+inf: melt failure off)
   std::vector<std::uint8_t> leading_;  // projectile particles on the leading quarter
+  // The cuts of the integrator's, the damage and the heat loops among the threads, by their
+  // measured speeds (ThreadSplit: they change no result), and the per-grain partial sums of
+  // those loops' sums.
+  struct LoopSplits {
+    ThreadSplit kick_drift, damage, kick, heat;
+  } splits_;
+  std::vector<double> grain_partial_;  // 3 per grain (ThreadSplit::kGrain particles)
   bool state_finite_ = true;
   double translational_kinetic_ = 0;  // integrated by the particle loops (not fixed, not in a body)
   Vec3 direction_{0, 0, -1};
