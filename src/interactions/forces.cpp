@@ -69,8 +69,8 @@ void ForceScratch::reset_share_counters(int nshares) {
 namespace {
 // Called by every thread of a parallel region: runs f(share) once for each of the nshares
 // shares, over all threads together. Thread t first takes the shares of its own block, in
-// order (block t: the rows that the particle loops' static schedule gives it, so the data stays
-// in its cache), then helps the other blocks, taking each one's next share, so the threads
+// order (block t: about the rows that the particle loops give it, whose cuts ThreadSplit moves
+// by the threads' speeds), then helps the other blocks, taking each one's next share, so the threads
 // finish together. Dealing every share to whichever thread came free (schedule(dynamic)) lost
 // that match: the benchmark ran 14 % slower than with one share per thread, although the
 // checkpoint of the full case ran faster. set: 0 or 1, the counters reset_share_counters zeroed.
