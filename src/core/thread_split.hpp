@@ -2,10 +2,11 @@
 // A loop's items cut among the threads by their measured speed.
 //
 // A static schedule gives each thread an equal, contiguous range of a loop's items. On the 2-core
-// VM the two vCPUs do not run equally fast when both are busy: over a whole run one of them took
-// about 1.2 times as long for the same work, so at the end of every static loop the faster thread
-// waited (libgomp's wait was 10 % of the faster thread's samples at the full case's checkpoint,
-// none of the slower's; docs/performance.md, "Loops cut by the threads' speeds"). A ThreadSplit
+// VM the two vCPUs often do not run equally fast when both are busy: for minutes to hours one of
+// them takes 1.2-1.5 times as long for the same work, so at the end of every static loop the
+// faster thread waited (libgomp's wait was 10.2 % of the faster thread's samples at the full
+// case's checkpoint, 0.9 % of the slower's; docs/performance.md, "Loops cut by the threads'
+// speeds"). A ThreadSplit
 // keeps one contiguous range per thread, in thread order, as a static schedule does (each thread
 // streams its own part of the arrays, and two loops with the same split give a thread the same
 // items), but moves the cuts between the ranges so that the threads' measured times become
@@ -25,7 +26,8 @@ namespace weft {
 
 class ThreadSplit {
  public:
-  // Cuts fall at multiples of this many items (a whole number of cache lines of every array).
+  // Cuts fall at multiples of this many items (so two threads' ranges share at most the one
+  // cache line of each array that holds a cut).
   static constexpr std::size_t kGrain = 256;
   // How far one rebalance moves each share toward its measured target (an average over the
   // last few calls, so one interrupted range moves little).
