@@ -166,7 +166,7 @@ TEST(ThreadSplit, GrainSumsAreTheSameForEveryCut) {
         partial[g0 / ThreadSplit::kGrain] = s;
       }
     }
-    return weft::grain_sum(partial, grains);
+    return weft::grain_sum(partial.data(), grains);
   };
   const double reference = sum_with({1});
   EXPECT_EQ(sum_with({1, 1}), reference);

@@ -64,7 +64,7 @@ void ThreadSplit::release() {
   reset(threads());
 }
 
-double grain_sum(const std::vector<double>& partial, std::size_t grains) {
+double grain_sum(const double* partial, std::size_t grains) {
   double s = 0.0;
   for (std::size_t g = 0; g < grains; ++g) s += partial[g];
   return s;

@@ -39,13 +39,15 @@ class ThreadSplit {
   void reset(int nt);
   int threads() const { return static_cast<int>(share_.size()); }
 
+  // The index_at of n items of equal cost: the item nearest a share f of them.
+  static auto even(std::size_t n) {
+    return [n](double f) { return static_cast<std::size_t>(f * static_cast<double>(n) + 0.5); };
+  }
   // The share of the work before thread t's range: 0 for t = 0, 1 for t = nt.
   double before(int t) const;
   // Thread t's range [first, last) of n items of equal cost, of nt threads. With nt other than
   // threads() (before the first reset), an equal split.
-  std::pair<std::size_t, std::size_t> range(std::size_t n, int t, int nt) const {
-    return range(n, t, nt, [n](double f) { return static_cast<std::size_t>(f * static_cast<double>(n) + 0.5); });
-  }
+  std::pair<std::size_t, std::size_t> range(std::size_t n, int t, int nt) const { return range(n, t, nt, even(n)); }
   // The same where item costs differ: index_at(f) is the first item after a share f of the total
   // cost (increasing in f, index_at(0) = 0, index_at(1) = n); each cut is then moved to the
   // nearest multiple of kGrain.
@@ -97,7 +99,7 @@ class ThreadSplit {
 class SplitPart {
  public:
   SplitPart(ThreadSplit& split, std::size_t n)
-      : SplitPart(split, n, [n](double f) { return static_cast<std::size_t>(f * static_cast<double>(n) + 0.5); }) {
+      : SplitPart(split, n, ThreadSplit::even(n)) {
     work_ = n > 0 ? static_cast<double>(last - first) / static_cast<double>(n) : 0.0;
   }
   template <class IndexAt>
@@ -122,7 +124,7 @@ class SplitPart {
 
 // The sum of a loop's per-grain partial sums (one per kGrain items), in grain order: the same for
 // any cut and any number of threads.
-double grain_sum(const std::vector<double>& partial, std::size_t grains);
+double grain_sum(const double* partial, std::size_t grains);
 
 inline std::size_t grains_of(std::size_t n) { return (n + ThreadSplit::kGrain - 1) / ThreadSplit::kGrain; }
 

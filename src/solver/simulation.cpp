@@ -181,9 +181,9 @@ void Simulation::initialize() {
   scratch.resize_particles(n);
   scratch.resize_bars(bonds.bars());
   grain_partial_.assign(3 * grains_of(n), 0.0);
-  if (!splits_.kick.held()) {
+  if (!splits_.kick.held()) {  // (hold_thread_shares holds every split or none)
     const int nt = omp_get_max_threads();
-    for (ThreadSplit* split : thread_splits()) split->reset(nt);
+    for (const auto& [loop, split] : named_splits(*this)) split->reset(nt);
   }
   ForceScratch::ContactTypeIndex type_index;
   for (std::size_t i = 0; i < n; ++i) {
@@ -249,20 +249,24 @@ void Simulation::initialize() {
   initialized_ = true;
 }
 
-std::vector<ThreadSplit*> Simulation::thread_splits() {
-  return {&splits_.kick_drift, &splits_.damage, &splits_.kick, &splits_.heat, &scratch.bar_split,
-          &scratch.bar_gather_split, &neighbors.check_split()};
+// Every loop cut by the threads' speeds, by name: ThreadSplit* from a Simulation, const
+// ThreadSplit* from a const one.
+template <class Self>
+auto Simulation::named_splits(Self& self) -> std::vector<std::pair<const char*, decltype(&self.splits_.kick)>> {
+  return {{"kick_drift", &self.splits_.kick_drift},       {"damage", &self.splits_.damage},
+          {"neighbor_check", &self.neighbors.check_split()}, {"bars", &self.scratch.bar_split},
+          {"bar_gather", &self.scratch.bar_gather_split}, {"kick", &self.splits_.kick},
+          {"heat", &self.splits_.heat}};
 }
 
 std::vector<std::pair<const char*, std::vector<double>>> Simulation::thread_shares() const {
-  return {{"kick_drift", splits_.kick_drift.shares()},    {"damage", splits_.damage.shares()},
-          {"neighbor_check", neighbors.check_split().shares()}, {"bars", scratch.bar_split.shares()},
-          {"bar_gather", scratch.bar_gather_split.shares()}, {"kick", splits_.kick.shares()},
-          {"heat", splits_.heat.shares()}};
+  std::vector<std::pair<const char*, std::vector<double>>> out;
+  for (const auto& [loop, split] : named_splits(*this)) out.emplace_back(loop, split->shares());
+  return out;
 }
 
 void Simulation::hold_thread_shares(const std::vector<double>& shares) {
-  for (ThreadSplit* split : thread_splits()) {
+  for (const auto& [loop, split] : named_splits(*this)) {
     if (shares.empty()) split->release();
     else split->hold(shares);
   }
@@ -363,15 +367,9 @@ void Simulation::deposit_heat(PhaseClock* clock) {
     }
   }
   splits_.heat.rebalance();
-  double hd = 0, hv = 0, hf = 0;
-  for (std::size_t g = 0; g < grains; ++g) {
-    hd += grain_hd[g];
-    hv += grain_hv[g];
-    hf += grain_hf[g];
-  }
-  c_.dissipated_damage += hd;
-  c_.dissipated_viscous += hv;
-  c_.dissipated_friction += hf;
+  c_.dissipated_damage += grain_sum(grain_hd, grains);
+  c_.dissipated_viscous += grain_sum(grain_hv, grains);
+  c_.dissipated_friction += grain_sum(grain_hf, grains);
   if (clock) clock->lap(PhaseTimes::heat);
 }
 
@@ -499,7 +497,7 @@ double Simulation::kick(double h) {
     }
   }
   splits_.kick.rebalance();
-  ke = grain_sum(grain_partial_, grains);
+  ke = grain_sum(grain_ke, grains);
   const double wmax2 = std::max(wt2, wr2);
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);

@@ -153,7 +153,8 @@ class Simulation {
   void kick_drift(double hk, double hd);
   void sync_bodies();
   double stable_dt() const;
-  std::vector<ThreadSplit*> thread_splits();  // every loop's cut among the threads
+  template <class Self>
+  static auto named_splits(Self& self) -> std::vector<std::pair<const char*, decltype(&self.splits_.kick)>>;
 
   SimulationCounters c_;
   PhaseTimes times_;
