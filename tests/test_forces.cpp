@@ -249,6 +249,7 @@ void check_neighbor_list(double width, double thickness) {
   NeighborList nl;
   nl.skin = 0.004;
   nl.horizon = 0.02;  // us: the fastest-accelerating particles' half-skins reach their cap of 5 skin
+  nl.wide_share = 25;  // up to 60 rows scanned apart: the fast fragments and the fastest-accelerating
   nl.build(p, bonds, reach);
   const double T = nl.horizon;
   auto half_skin = [&](int i) {
@@ -308,22 +309,36 @@ void check_neighbor_list(double width, double thickness) {
   std::size_t body_entries = 0;
   for (int i = n - 40; i < n; ++i) body_entries += static_cast<std::size_t>(nl.count(i));
   EXPECT_GT(body_entries, 15u) << body_entries;  // the body is in the sheet: its rows are exercised
+  auto expect_same_list = [&](const NeighborList& other) {
+    ASSERT_EQ(other.slots(), nl.slots());
+    ASSERT_EQ(other.upper_pairs(), nl.upper_pairs());
+    EXPECT_EQ(other.longest_row(), nl.longest_row());
+    for (int i = 0; i < n; ++i) {
+      ASSERT_EQ(other.count(i), nl.count(i)) << "row " << i;
+      EXPECT_EQ(other.first_above(i), nl.first_above(i));
+      for (int k = 0; k < nl.count(i); ++k) {
+        EXPECT_EQ(other.row(i)[k], nl.row(i)[k]) << "row " << i << " entry " << k;
+        EXPECT_EQ(other.mirror(other.slot(i, k)), nl.mirror(nl.slot(i, k)));
+      }
+    }
+  };
   NeighborList scanned;
   scanned.skin = nl.skin;
   scanned.horizon = nl.horizon;
   scanned.assemble_body_rows = false;
   scanned.build(p, bonds, reach);
-  ASSERT_EQ(scanned.slots(), nl.slots());
-  ASSERT_EQ(scanned.upper_pairs(), nl.upper_pairs());
-  EXPECT_EQ(scanned.longest_row(), nl.longest_row());
-  for (int i = 0; i < n; ++i) {
-    ASSERT_EQ(scanned.count(i), nl.count(i)) << "row " << i;
-    EXPECT_EQ(scanned.first_above(i), nl.first_above(i));
-    for (int k = 0; k < nl.count(i); ++k) {
-      EXPECT_EQ(scanned.row(i)[k], nl.row(i)[k]) << "row " << i << " entry " << k;
-      EXPECT_EQ(scanned.mirror(scanned.slot(i, k)), nl.mirror(nl.slot(i, k)));
-    }
-  }
+  expect_same_list(scanned);
+  // The fast fragments' rows are scanned apart in wider windows, with cells sized for the rest:
+  // the same list, slot for slot, as with cells sized for the widest particle.
+  EXPECT_GT(nl.wide_rows(), 10u) << nl.wide_rows();
+  EXPECT_LE(nl.wide_rows(), static_cast<std::size_t>(n) / nl.wide_share);
+  NeighborList uniform;
+  uniform.skin = nl.skin;
+  uniform.horizon = nl.horizon;
+  uniform.scan_wide_apart = false;
+  uniform.build(p, bonds, reach);
+  EXPECT_EQ(uniform.wide_rows(), 0u);
+  expect_same_list(uniform);
 }
 }  // namespace
 

@@ -15,23 +15,24 @@ namespace weft {
 namespace {
 // The particle whose row is searched: where it is (at mid-horizon), its velocity at the build,
 // its search radius, and what excludes a pair with it (itself, another fixed particle when it is
-// fixed, its own rigid body, its bonded partners, up to kHeld of them).
+// fixed, a wide particle when it is not wide and those are scanned apart, its own rigid body, its
+// bonded partners, up to kHeld of them).
 struct Searcher {
   static constexpr int kHeld = 4;
   double x, y, z, r, vx, vy, vz;
   std::int32_t self;
-  std::int32_t fixed;  // 1 or 0
+  std::int32_t skip;   // the places' flags (NeighborList::sflags_) that exclude a pair
   std::int32_t body;   // -1: none
   std::int32_t partner[kHeld];  // -1: none
 };
 // The cell list's particles in column order: single-precision mid-horizon positions, search
-// radii and velocities, and the particle, its fixed flag and its rigid body at each place; half:
-// half the list's horizon (us).
+// radii and velocities, and the particle, its flags (fixed, wide) and its rigid body at each
+// place; half: half the list's horizon (us).
 struct Columns {
   const float *x, *y, *z, *r, *vx, *vy, *vz;
   double half;
   const std::int32_t* id;
-  const std::uint8_t* fixed;
+  const std::uint8_t* flags;
   const std::int32_t* body;
 };
 // Appends to out[cnt..] the particles at places [k0, k1) within the cut-off of s,
@@ -54,7 +55,7 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
   const __m256i self = _mm256_set1_epi32(s.self), body = _mm256_set1_epi32(s.body);
   const __m256i p0 = _mm256_set1_epi32(s.partner[0]), p1 = _mm256_set1_epi32(s.partner[1]);
   const __m256i p2 = _mm256_set1_epi32(s.partner[2]), p3 = _mm256_set1_epi32(s.partner[3]);
-  const __mmask8 fixed_pair = s.fixed ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>(0);
+  const __m256i skip = _mm256_set1_epi32(s.skip);
   const __mmask8 in_body = s.body >= 0 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>(0);
   for (std::int32_t k = k0; k < k1; k += 8) {
     const int left = k1 - k;
@@ -70,9 +71,9 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
     const __m512d cut = _mm512_fmadd_pd(HALF, dv, _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.r + k)), R));
     const __mmask8 pass = _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LE_OQ);
     const __m256i id = _mm256_maskz_loadu_epi32(m, c.id + k);
-    const __m256i fx = _mm256_cvtepu8_epi32(_mm_maskz_loadu_epi8(m, c.fixed + k));
+    const __m256i fl = _mm256_cvtepu8_epi32(_mm_maskz_loadu_epi8(m, c.flags + k));
     const __m256i bd = _mm256_maskz_loadu_epi32(m, c.body + k);
-    const __mmask8 excluded = _mm256_cmpeq_epi32_mask(id, self) | (fixed_pair & _mm256_test_epi32_mask(fx, fx)) |
+    const __mmask8 excluded = _mm256_cmpeq_epi32_mask(id, self) | _mm256_test_epi32_mask(fl, skip) |
                               (in_body & _mm256_cmpeq_epi32_mask(bd, body)) | _mm256_cmpeq_epi32_mask(id, p0) |
                               _mm256_cmpeq_epi32_mask(id, p1) | _mm256_cmpeq_epi32_mask(id, p2) |
                               _mm256_cmpeq_epi32_mask(id, p3);
@@ -87,7 +88,7 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
     const double dv = std::abs(c.vx[k] - s.vx) + std::abs(c.vy[k] - s.vy) + std::abs(c.vz[k] - s.vz);
     const double cut = (static_cast<double>(c.r[k]) + s.r) + c.half * dv;
     const std::int32_t j = c.id[k];
-    bool excluded = (j == s.self) | ((s.fixed != 0) & (c.fixed[k] != 0)) | ((s.body >= 0) & (c.body[k] == s.body));
+    bool excluded = (j == s.self) | ((c.flags[k] & s.skip) != 0) | ((s.body >= 0) & (c.body[k] == s.body));
     for (int q = 0; q < Searcher::kHeld; ++q) excluded |= j == s.partner[q];
     out[cnt] = j;
     cnt += (rx * rx + ry * ry + rz * rz <= cut * cut) & !excluded ? 1 : 0;
@@ -105,7 +106,7 @@ std::size_t NeighborList::bytes() const {
   return (list_.capacity() + mirror_.capacity() + above_.capacity() + cell_start_.capacity() + cell_items_.capacity() + cell_of_.capacity() +
           fill_.capacity() + upper_i_.capacity() + upper_j_.capacity() + upper_slot_.capacity()) * sizeof(std::int32_t) +
          (offset_.capacity() + upper_offset_.capacity()) * sizeof(std::int64_t) +
-         (xb_.capacity() * 7 + sx_.capacity() * 7) * sizeof(float) + sfixed_.capacity() +
+         (xb_.capacity() * 8 + sx_.capacity() * 7) * sizeof(float) + sflags_.capacity() +
          sbody_.capacity() * sizeof(std::int32_t) + thread_rows_bytes();
 }
 
@@ -166,7 +167,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   horizon_ = horizon;
   const double T = horizon, half = 0.5 * horizon;
   xb_.resize(n); yb_.resize(n); zb_.resize(n); hb_.resize(n);
-  vxb_.resize(n); vyb_.resize(n); vzb_.resize(n);
+  vxb_.resize(n); vyb_.resize(n); vzb_.resize(n); rcb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
   const double h0 = 0.5 * skin;
   // The conservative radius of particle i, for the windows of the search and the cells, once its
@@ -204,7 +205,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     hb_[i] = static_cast<float>(h);
     // the widest conservative radius of any particle, with room for the single-precision
     // cut-off below (the row scan's own window radius, ri)
-    rmax = std::max(rmax, static_cast<double>(conservative_radius(i)) + kSlack);
+    rcb_[i] = conservative_radius(i);
+    rmax = std::max(rmax, static_cast<double>(rcb_[i]) + kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
   // Rows [0, nscan) are scanned. With one rigid body whose particles come last, a body particle's
@@ -219,7 +221,48 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
   // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
   // about as many cells as the sheet has particles per layer.
-  const double cell = 2.0 * rmax;
+  // The particles scanned apart (scan_wide_apart): those whose conservative radius (+ kSlack,
+  // rc_of) is above rcut, at most 1 / kWideShare of them, found from a histogram of the radii.
+  // Every other particle has rc_of <= rcut, so a pair of them within the cut-off (at most
+  // rc_of(i) + rc_of(j) apart) lies in adjacent columns of cells 2 rcut wide. A rigid body's
+  // particles whose rows are assembled are never wide.
+  auto rc_of = [&](std::size_t i) { return static_cast<double>(rcb_[i]) + kSlack; };
+  double rcut = rmax;
+  wide_.clear();
+  if (scan_wide_apart && n > 0 && rmax > 0) {
+    constexpr int kBins = 64;
+    std::size_t hist[kBins] = {};
+    double rbody = 0;
+#pragma omp parallel for schedule(static) reduction(+ : hist[:kBins]) reduction(max : rbody)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double rc = rc_of(i);
+      hist[std::min(kBins - 1, static_cast<int>(rc / rmax * kBins))] += 1;
+      rbody = std::max(rbody, assembled && i >= nscan ? rc : 0.0);
+    }
+    const std::size_t most = wide_share > 0 ? n / wide_share : 0;
+    std::size_t above = 0;
+    int b = kBins;  // the lowest bin such that the bins from it up hold at most `most` particles
+    while (b > 0 && above + hist[b - 1] <= most) above += hist[--b];
+    rcut = std::min(rmax, std::max(rmax * b / kBins, rbody));
+    // (cells only a little smaller leave the rows' runs as many vectors long: in the default
+    // case at 48 us, rcut 0.87 rmax, scanning apart gained nothing)
+    if (rcut > kWidePays * rmax) rcut = rmax;
+    if (rcut < rmax) {
+      // the wide particles, in ascending order (each thread its static range, then in thread order)
+      const int nt = omp_get_max_threads();
+      if (static_cast<int>(wide_buf_.size()) < nt) wide_buf_.resize(nt);
+#pragma omp parallel
+      {
+        std::vector<std::int32_t>& mine = wide_buf_[omp_get_thread_num()];
+        mine.clear();
+#pragma omp for schedule(static)
+        for (std::size_t i = 0; i < n; ++i)
+          if (rc_of(i) > rcut) mine.push_back(static_cast<std::int32_t>(i));
+      }
+      for (int t = 0; t < nt; ++t) wide_.insert(wide_.end(), wide_buf_[t].begin(), wide_buf_[t].end());
+    }
+  }
+  const double cell = 2.0 * rcut;
   const int ncx = std::max(1, std::min(static_cast<int>((hx - lx) / cell) + 1, 1 << 14));
   const int ncy = std::max(1, std::min(static_cast<int>((hy - ly) / cell) + 1, 1 << 14));
   const double csx = std::max(cell, (hx - lx) / ncx), csy = std::max(cell, (hy - ly) / ncy);
@@ -238,7 +281,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) cell_items_[fill_[cell_of_[i]]++] = static_cast<std::int32_t>(i);
   // Sort each column by z and pack the sorted particles' coordinates and reach contiguously.
-  sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n); sfixed_.resize(n); sbody_.resize(n);
+  sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n); sflags_.resize(n); sbody_.resize(n);
   svx_.resize(n); svy_.resize(n); svz_.resize(n);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (std::size_t c = 0; c < ncell; ++c) {
@@ -250,7 +293,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       sx_[k] = xb_[*it]; sy_[k] = yb_[*it]; sz_[k] = zb_[*it];
       sr_[k] = search_radius(*it);
       svx_[k] = vxb_[*it]; svy_[k] = vyb_[*it]; svz_[k] = vzb_[*it];
-      sfixed_[k] = p.fixed[*it] != 0 ? 1 : 0;
+      sflags_[k] = static_cast<std::uint8_t>((p.fixed[*it] != 0 ? kFixedFlag : 0) | (rc_of(*it) > rcut ? kWideFlag : 0));
       sbody_[k] = p.body[*it];
     }
   }
@@ -259,11 +302,97 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   above_.resize(n);
   upper_offset_.resize(n + 1);
   upper_offset_[0] = 0;
+  // The particle whose row is scanned, with the flags that exclude a pair with it (skip), and the
+  // exclusions past those its registers hold (not seen in a weave: more than kHeld partners).
+  auto searcher = [&](std::size_t i, std::int32_t skip) {
+    const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
+    // (the single-precision copies: the cut-off test is symmetric to the bit, so j lists i
+    // exactly when i lists j, which the mirror slots need)
+    Searcher who{xb_[i], yb_[i], zb_[i], search_radius(i), vxb_[i], vyb_[i], vzb_[i], static_cast<std::int32_t>(i), skip,
+                 p.body[i], {}};
+    for (int k = 0; k < Searcher::kHeld; ++k) who.partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
+    return who;
+  };
+  auto drop_bonded = [&](std::size_t i, std::int32_t* out, std::size_t kept) {
+    if (bonds.offset[i + 1] - bonds.offset[i] <= Searcher::kHeld) return kept;
+    std::size_t still = 0;
+    for (std::size_t q = 0; q < kept; ++q) {
+      out[still] = out[q];
+      still += bonds.bonded(static_cast<std::int32_t>(i), out[q]) ? 0 : 1;
+    }
+    return still;
+  };
+  const int nthreads = omp_get_max_threads();
+  // The wide particles' rows, scanned first: each in a window of columns wide enough for any
+  // partner (rc_of(i) + rmax), every particle a candidate. Their pairs with the particles that are
+  // not wide go into those particles' rows below, whose own scans skip the wide particles.
+  const std::size_t nwide = wide_.size();
+  wide_thread_.resize(nwide);
+  wide_start_.resize(nwide);
+  wide_len_.resize(nwide);
+  wide_pairs_.clear();
+  if (nwide > 0) {
+#pragma omp parallel
+    {
+      const int t = omp_get_thread_num();
+      std::vector<std::int32_t>& buf = wide_buf_[t];  // (sized to the team when the wide were found)
+      std::size_t used = 0;
+      const float* sz = sz_.data();
+      const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
+                            svz_.data(), half,       cell_items_.data(), sflags_.data(), sbody_.data()};
+#pragma omp for schedule(dynamic, 4)
+      for (std::size_t w = 0; w < nwide; ++w) {
+        const std::size_t i = static_cast<std::size_t>(wide_[w]);
+        const double reach = rc_of(i) + rmax, zi = zb_[i];
+        const int cx = cx_of(xb_[i]), cy = cy_of(yb_[i]);
+        const int kx = static_cast<int>(std::min(std::ceil(reach / csx), static_cast<double>(ncx)));
+        const int ky = static_cast<int>(std::min(std::ceil(reach / csy), static_cast<double>(ncy)));
+        const int xa = std::max(cx - kx, 0), xb = std::min(cx + kx, ncx - 1);
+        const int ya = std::max(cy - ky, 0), yb = std::min(cy + ky, ncy - 1);
+        // Each row of columns in the window as one run where it holds few (as for the other
+        // rows below), else each column's places within reach in z. Run once to count, once to scan.
+        auto for_each_run = [&](auto&& take) {
+          for (int y = ya; y <= yb; ++y) {
+            const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
+            if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
+              take(cell_start_[row0 + xa], cell_start_[row0 + xb + 1]);
+              continue;
+            }
+            for (int x = xa; x <= xb; ++x) {
+              const float* b = sz + cell_start_[row0 + x];
+              const float* e = sz + cell_start_[row0 + x + 1];
+              const float* lo_it = std::lower_bound(b, e, zi - reach, [](float a, double v) { return a < v; });
+              const float* hi_it = std::upper_bound(lo_it, e, zi + reach, [](double v, float a) { return v < a; });
+              take(static_cast<std::int32_t>(lo_it - sz), static_cast<std::int32_t>(hi_it - sz));
+            }
+          }
+        };
+        std::size_t total = 0;
+        for_each_run([&](std::int32_t k0, std::int32_t k1) { total += static_cast<std::size_t>(k1 - k0); });
+        if (buf.size() < used + total + 8) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
+        std::int32_t* out = buf.data() + used;
+        const Searcher who = searcher(i, p.fixed[i] != 0 ? kFixedFlag : 0);
+        std::size_t kept = 0;
+        for_each_run([&](std::int32_t k0, std::int32_t k1) { kept = within_cut(columns, who, k0, k1, out, kept); });
+        kept = drop_bonded(i, out, kept);
+        std::sort(out, out + kept);
+        wide_thread_[w] = t;
+        wide_start_[w] = used;
+        wide_len_[w] = static_cast<std::int32_t>(kept);
+        used += kept;
+      }
+    }
+    for (std::size_t w = 0; w < nwide; ++w) {
+      const std::int32_t* r = wide_buf_[wide_thread_[w]].data() + wide_start_[w];
+      for (std::int32_t k = 0; k < wide_len_[w]; ++k)
+        if (!(rc_of(static_cast<std::size_t>(r[k])) > rcut)) wide_pairs_.emplace_back(r[k], wide_[w]);
+    }
+    std::sort(wide_pairs_.begin(), wide_pairs_.end());
+  }
   // One pass: the particles are dealt out in chunks (the projectile's particles and the fabric
   // under it have the long candidate lists); each thread scans its chunks into its own buffer,
   // noting where each chunk's rows start, then copies them into the CSR list at the offsets the
   // row counts give.
-  const int nthreads = omp_get_max_threads();
   if (static_cast<int>(thread_rows_.size()) < nthreads) thread_rows_.resize(nthreads);
   if (static_cast<int>(thread_chunks_.size()) < nthreads) thread_chunks_.resize(nthreads);
   if (static_cast<int>(thread_tails_.size()) < nthreads) thread_tails_.resize(nthreads);
@@ -284,76 +413,86 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     std::size_t used = 0;
     const float* sz = sz_.data();
     const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
-                          svz_.data(), half,       cell_items_.data(), sfixed_.data(), sbody_.data()};
+                          svz_.data(), half,       cell_items_.data(), sflags_.data(), sbody_.data()};
 #pragma omp for schedule(dynamic, 1) nowait
     for (std::size_t ch = 0; ch < nchunk; ++ch) {
       mine.push_back(static_cast<std::int32_t>(ch));
       chunk_start_[ch] = used;
-      for (std::size_t i = ch * kChunk, i_end = std::min(n, (ch + 1) * kChunk); i < i_end; ++i) {
+      const std::size_t first = ch * kChunk;
+      // the chunk's first wide particle, and its first pair with one (both lists ascending)
+      std::size_t wcur = static_cast<std::size_t>(
+          std::lower_bound(wide_.begin(), wide_.end(), static_cast<std::int32_t>(first)) - wide_.begin());
+      const std::pair<std::int32_t, std::int32_t> first_pair(static_cast<std::int32_t>(first), -1);
+      std::size_t pcur = static_cast<std::size_t>(
+          std::lower_bound(wide_pairs_.begin(), wide_pairs_.end(), first_pair) - wide_pairs_.begin());
+      for (std::size_t i = first, i_end = std::min(n, (ch + 1) * kChunk); i < i_end; ++i) {
         if (i >= nscan) {  // assembled below
           above_[i] = 0;
           offset_[i + 1] = 0;
           continue;
         }
-        const int cx = cx_of(xb_[i]), cy = cy_of(yb_[i]);
-        const double ri = static_cast<double>(conservative_radius(i)) + kSlack, zi = zb_[i];
-        const double zlo = zi - (ri + rmax), zhi = zi + (ri + rmax);
-        // The cut-off test below is symmetric to the bit: both positions and both radii are the
-        // single-precision copies, so j lists i exactly when i lists j (the mirror slots need it).
-        const double xf = xb_[i], yf = yb_[i], zf = zb_[i];
-        const double rf = search_radius(i);
-        // candidate ranges of the 3 x 3 columns around i, within the z window
-        std::int32_t k0[9], k1[9];
-        int ncol = 0;
-        std::size_t total = 0;
-        const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, ncx - 1);
-        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y) {
-          const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
-          // A few layers: the row's three columns are adjacent in the packed arrays and are taken
-          // whole, as one run (the distance filter is cheaper per candidate than the z window's
-          // binary searches); a thick stack gets its z window per column.
-          if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
-            k0[ncol] = cell_start_[row0 + xa];
-            k1[ncol] = cell_start_[row0 + xb + 1];
-            total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
-            ncol += k1[ncol] > k0[ncol] ? 1 : 0;
-            continue;
-          }
-          for (int x = xa; x <= xb; ++x) {
-            const std::size_t c = row0 + x;
-            const float* b = sz + cell_start_[c];
-            const float* e = sz + cell_start_[c + 1];
-            const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
-            const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
-            if (hi_it == lo_it) continue;
-            k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
-            k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
-            total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
-            ++ncol;
-          }
-        }
-        if (buf.size() < used + total + 8) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
-        std::int32_t* out = buf.data() + used;
-        // The exclusions (itself, two fixed particles, two of one rigid body, a bonded pair) in
-        // the cut-off test: a particle's bonded partners (two to four along a yarn) are held in
-        // registers, and any beyond those are tested after.
-        const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
-        Searcher who{xf, yf, zf, rf, vxb_[i], vyb_[i], vzb_[i], static_cast<std::int32_t>(i), p.fixed[i] != 0 ? 1 : 0,
-                     p.body[i], {}};
-        for (int k = 0; k < Searcher::kHeld; ++k) who.partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
+        std::int32_t* out = nullptr;
         std::size_t kept = 0;
-        for (int q = 0; q < ncol; ++q) kept = within_cut(columns, who, k0[q], k1[q], out, kept);
-        if (nh > Searcher::kHeld) {  // (not seen in a weave)
-          std::size_t still = 0;
-          for (std::size_t q = 0; q < kept; ++q) {
-            out[still] = out[q];
-            still += bonds.bonded(static_cast<std::int32_t>(i), out[q]) ? 0 : 1;
+        if (wcur < nwide && static_cast<std::size_t>(wide_[wcur]) == i) {  // scanned apart: its row from there
+          kept = static_cast<std::size_t>(wide_len_[wcur]);
+          if (buf.size() < used + kept + 8) buf.resize(used + kept + (used + kept) / 4 + 256);  // kept between builds
+          out = buf.data() + used;
+          const std::int32_t* from = wide_buf_[wide_thread_[wcur]].data() + wide_start_[wcur];
+          std::copy(from, from + kept, out);
+          ++wcur;
+        } else {
+          const int cx = cx_of(xb_[i]), cy = cy_of(yb_[i]);
+          const double ri = rc_of(i), zi = zb_[i];
+          // (its partners scanned here are not wide: within ri + rcut)
+          const double zlo = zi - (ri + rcut), zhi = zi + (ri + rcut);
+          // its pairs with wide particles, from their rows
+          while (pcur < wide_pairs_.size() && static_cast<std::size_t>(wide_pairs_[pcur].first) < i) ++pcur;
+          std::size_t pend = pcur;
+          while (pend < wide_pairs_.size() && static_cast<std::size_t>(wide_pairs_[pend].first) == i) ++pend;
+          // candidate ranges of the 3 x 3 columns around i, within the z window
+          std::int32_t k0[9], k1[9];
+          int ncol = 0;
+          std::size_t total = 0;
+          const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, ncx - 1);
+          for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y) {
+            const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
+            // A few layers: the row's three columns are adjacent in the packed arrays and are taken
+            // whole, as one run (the distance filter is cheaper per candidate than the z window's
+            // binary searches); a thick stack gets its z window per column.
+            if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
+              k0[ncol] = cell_start_[row0 + xa];
+              k1[ncol] = cell_start_[row0 + xb + 1];
+              total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
+              ncol += k1[ncol] > k0[ncol] ? 1 : 0;
+              continue;
+            }
+            for (int x = xa; x <= xb; ++x) {
+              const std::size_t c = row0 + x;
+              const float* b = sz + cell_start_[c];
+              const float* e = sz + cell_start_[c + 1];
+              const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
+              const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
+              if (hi_it == lo_it) continue;
+              k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
+              k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
+              total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
+              ++ncol;
+            }
           }
-          kept = still;
+          total += pend - pcur;
+          if (buf.size() < used + total + 8) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
+          out = buf.data() + used;
+          // The exclusions (itself, two fixed particles, a wide particle, two of one rigid body, a
+          // bonded pair) in the cut-off test: a particle's bonded partners (two to four along a
+          // yarn) are held in registers, and any beyond those are tested after.
+          const Searcher who = searcher(i, (p.fixed[i] != 0 ? kFixedFlag : 0) | kWideFlag);
+          for (int q = 0; q < ncol; ++q) kept = within_cut(columns, who, k0[q], k1[q], out, kept);
+          for (; pcur < pend; ++pcur) out[kept++] = wide_pairs_[pcur].second;
+          kept = drop_bonded(i, out, kept);
+          // Sorted rows: the pair order, and hence every floating-point sum, is independent of
+          // the cell traversal order.
+          std::sort(out, out + kept);
         }
-        // Sorted rows: the pair order, and hence every floating-point sum, is independent of
-        // the cell traversal order.
-        std::sort(out, out + kept);
         // where the row's partners above i start (first_above), while the row is at hand
         above_[i] = static_cast<std::int32_t>(std::upper_bound(out, out + kept, static_cast<std::int32_t>(i)) - out);
         // the body particles it lists: the row's tail

@@ -37,6 +37,18 @@ class NeighborList {
   // excluded, so its particles' candidates are mostly its own, and the projectile's rows took
   // 57 % of the scan on the benchmark's patch). false: every row scanned (the same rows).
   bool assemble_body_rows = true;
+  // The few particles whose conservative radius (their reach, half-skin and travel over half the
+  // horizon) is far above the rest's, fragments of yarn flying loose, are scanned apart in wider
+  // windows, and their pairs added to their partners' rows: the cells are then sized for the
+  // rest, not for the widest particle (late in the default case the widest radius is 2.3 times
+  // the median and 1.4 times the 99th percentile, and the cells' area, hence every row's
+  // candidates, went with its square). false: cells sized for the widest (the same rows).
+  bool scan_wide_apart = true;
+  // At most 1 / wide_share of the particles is scanned apart (fewer where more than that share
+  // are near the widest: then none is).
+  std::size_t wide_share = 100;
+  // and only where that makes the cells' radius at most this share of the widest particle's
+  static constexpr double kWidePays = 0.8;
 
   // reach[i]: the largest distance from particle i's centre to its surface (max semi-axis).
   // now: the time of the build, and of the test (us), for the predicted paths.
@@ -76,6 +88,7 @@ class NeighborList {
   int longest_row() const { return longest_row_; }
   std::size_t pairs() const;  // total row entries (each pair counted twice)
   long builds() const { return builds_; }
+  std::size_t wide_rows() const { return wide_.size(); }  // rows scanned apart at the last build
   std::size_t bytes() const;
 
  private:
@@ -96,6 +109,7 @@ class NeighborList {
   // velocity) and its h_i, in single precision: the rebuild test keeps a margin (kSlack) larger
   // than their rounding, so it stays conservative.
   std::vector<float> xb_, yb_, zb_, hb_, vxb_, vyb_, vzb_;
+  std::vector<float> rcb_;  // and its conservative radius (build)
   double built_at_ = 0.0;  // us: when the list was built
   double horizon_ = 0.0;   // us: the horizon it was built with
   // cell list scratch (kept between builds so no allocation after the first)
@@ -103,7 +117,16 @@ class NeighborList {
   // column-sorted copies of the mid-horizon positions, search radii (+ kSlack in the cut-off)
   // and velocities
   std::vector<float> sx_, sy_, sz_, sr_, svx_, svy_, svz_;
-  std::vector<std::uint8_t> sfixed_;  // and of the fixed flag (1 or 0)
+  std::vector<std::uint8_t> sflags_;  // and of the flags: kFixedFlag, kWideFlag
+  static constexpr std::uint8_t kFixedFlag = 1, kWideFlag = 2;
+  // The rows scanned apart: the wide particles, their rows (per thread's buffer: where each row
+  // starts and its length), and each of their pairs with a particle that is not wide, as
+  // (that particle, the wide one), sorted, for that particle's row.
+  std::vector<std::int32_t> wide_;
+  std::vector<std::vector<std::int32_t>> wide_buf_;
+  std::vector<std::int32_t> wide_thread_, wide_len_;
+  std::vector<std::size_t> wide_start_;
+  std::vector<std::pair<std::int32_t, std::int32_t>> wide_pairs_;
   std::vector<std::int32_t> sbody_;   // and of the rigid body (-1: none)
   static constexpr std::size_t kChunk = 512;  // particles per chunk of the row scan
   std::vector<std::vector<std::int32_t>> thread_rows_;    // per-thread row buffers of one build
@@ -116,6 +139,9 @@ class NeighborList {
     for (const auto& v : thread_chunks_) b += v.capacity() * sizeof(std::int32_t);
     for (const auto& v : thread_tails_) b += v.capacity() * sizeof(std::int32_t);
     b += chunk_start_.capacity() * sizeof(std::size_t);
+    for (const auto& v : wide_buf_) b += v.capacity() * sizeof(std::int32_t);
+    b += (wide_.capacity() + wide_thread_.capacity() + wide_len_.capacity()) * sizeof(std::int32_t) +
+         wide_start_.capacity() * sizeof(std::size_t) + wide_pairs_.capacity() * sizeof(wide_pairs_[0]);
     return b;
   }
   long builds_ = 0;
