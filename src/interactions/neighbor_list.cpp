@@ -39,46 +39,54 @@ struct Columns {
 //   |m_k - m_s| <= r_s + r_k + (T/2) |v_k - v_s|_1
 // (m: positions at mid-horizon, NeighborList::build), from single-precision copies (so the test of
 // (i, j) and that of (j, i) are the same operations on the same numbers), that no exclusion
-// applies to. Returns the new count. out needs 8 entries of room past the count.
+// applies to. Returns the new count. out needs kRoom entries of room past the count.
+constexpr std::size_t kRoom = 16;
 inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t k0, std::int32_t k1,
                               std::int32_t* out, std::size_t cnt) {
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
-  // Eight places at a time, the exclusions tested in the same registers; the kept particles are
-  // compressed into out. The last, partial group is masked, so every place takes the same
-  // instructions. (The exclusions in a scalar loop over the passing places cost 115 of the
-  // scan's 362 cycles per particle.)
+  // Sixteen places at a time, in single precision, the exclusions tested in the same registers;
+  // the kept particles are compressed into out. The last, partial group is masked, so every place
+  // takes the same instructions. (The exclusions in a scalar loop over the passing places cost 115
+  // of the scan's 362 cycles per particle.) The test stays symmetric to the bit (a rounded
+  // difference is minus the other's, and the sums are of the same two terms), and its rounding,
+  // a few parts in 1e8 of a distance under a millimetre, is far inside the radii's kSlack.
+  // (Eight places at a time in double precision took two groups for most of a fabric's runs,
+  // where this takes one: in the default case's builds, 7.7-7.8 -> 6.9-7.1 ns per particle-step
+  // at 48 us and 13.6-14.0 -> 12.2-12.4 at 96 us, with the same pairs listed.)
   // (The relative velocity behind a first test against the particles' own travels, which bound
   // the pair's from above, made builds 12 % slower: the test's branch mispredicted.)
-  const __m512d X = _mm512_set1_pd(s.x), Y = _mm512_set1_pd(s.y), Z = _mm512_set1_pd(s.z), R = _mm512_set1_pd(s.r);
-  const __m512d VX = _mm512_set1_pd(s.vx), VY = _mm512_set1_pd(s.vy), VZ = _mm512_set1_pd(s.vz);
-  const __m512d HALF = _mm512_set1_pd(c.half);
-  const __m256i self = _mm256_set1_epi32(s.self), body = _mm256_set1_epi32(s.body);
-  const __m256i p0 = _mm256_set1_epi32(s.partner[0]), p1 = _mm256_set1_epi32(s.partner[1]);
-  const __m256i p2 = _mm256_set1_epi32(s.partner[2]), p3 = _mm256_set1_epi32(s.partner[3]);
-  const __m256i skip = _mm256_set1_epi32(s.skip);
-  const __mmask8 in_body = s.body >= 0 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>(0);
-  for (std::int32_t k = k0; k < k1; k += 8) {
+  const __m512 X = _mm512_set1_ps(static_cast<float>(s.x)), Y = _mm512_set1_ps(static_cast<float>(s.y));
+  const __m512 Z = _mm512_set1_ps(static_cast<float>(s.z)), R = _mm512_set1_ps(static_cast<float>(s.r));
+  const __m512 VX = _mm512_set1_ps(static_cast<float>(s.vx)), VY = _mm512_set1_ps(static_cast<float>(s.vy));
+  const __m512 VZ = _mm512_set1_ps(static_cast<float>(s.vz));
+  const __m512 HALF = _mm512_set1_ps(static_cast<float>(c.half));
+  const __m512i self = _mm512_set1_epi32(s.self), body = _mm512_set1_epi32(s.body);
+  const __m512i p0 = _mm512_set1_epi32(s.partner[0]), p1 = _mm512_set1_epi32(s.partner[1]);
+  const __m512i p2 = _mm512_set1_epi32(s.partner[2]), p3 = _mm512_set1_epi32(s.partner[3]);
+  const __m512i skip = _mm512_set1_epi32(s.skip);
+  const __mmask16 in_body = s.body >= 0 ? static_cast<__mmask16>(0xffff) : static_cast<__mmask16>(0);
+  for (std::int32_t k = k0; k < k1; k += 16) {
     const int left = k1 - k;
-    const __mmask8 m = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1);
-    const __m512d dx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.x + k)), X);
-    const __m512d dy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.y + k)), Y);
-    const __m512d dz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.z + k)), Z);
-    const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d dvx = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.vx + k)), VX);
-    const __m512d dvy = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.vy + k)), VY);
-    const __m512d dvz = _mm512_sub_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.vz + k)), VZ);
-    const __m512d dv = _mm512_add_pd(_mm512_add_pd(_mm512_abs_pd(dvx), _mm512_abs_pd(dvy)), _mm512_abs_pd(dvz));
-    const __m512d cut = _mm512_fmadd_pd(HALF, dv, _mm512_add_pd(_mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, c.r + k)), R));
-    const __mmask8 pass = _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LE_OQ);
-    const __m256i id = _mm256_maskz_loadu_epi32(m, c.id + k);
-    const __m256i fl = _mm256_cvtepu8_epi32(_mm_maskz_loadu_epi8(m, c.flags + k));
-    const __m256i bd = _mm256_maskz_loadu_epi32(m, c.body + k);
-    const __mmask8 excluded = _mm256_cmpeq_epi32_mask(id, self) | _mm256_test_epi32_mask(fl, skip) |
-                              (in_body & _mm256_cmpeq_epi32_mask(bd, body)) | _mm256_cmpeq_epi32_mask(id, p0) |
-                              _mm256_cmpeq_epi32_mask(id, p1) | _mm256_cmpeq_epi32_mask(id, p2) |
-                              _mm256_cmpeq_epi32_mask(id, p3);
-    const __mmask8 keep = pass & static_cast<__mmask8>(~excluded);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + cnt), _mm256_maskz_compress_epi32(keep, id));
+    const __mmask16 m = left >= 16 ? static_cast<__mmask16>(0xffff) : static_cast<__mmask16>((1u << left) - 1);
+    const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(m, c.x + k), X);
+    const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(m, c.y + k), Y);
+    const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(m, c.z + k), Z);
+    const __m512 d2 = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+    const __m512 dvx = _mm512_sub_ps(_mm512_maskz_loadu_ps(m, c.vx + k), VX);
+    const __m512 dvy = _mm512_sub_ps(_mm512_maskz_loadu_ps(m, c.vy + k), VY);
+    const __m512 dvz = _mm512_sub_ps(_mm512_maskz_loadu_ps(m, c.vz + k), VZ);
+    const __m512 dv = _mm512_add_ps(_mm512_add_ps(_mm512_abs_ps(dvx), _mm512_abs_ps(dvy)), _mm512_abs_ps(dvz));
+    const __m512 cut = _mm512_fmadd_ps(HALF, dv, _mm512_add_ps(_mm512_maskz_loadu_ps(m, c.r + k), R));
+    const __mmask16 pass = _mm512_mask_cmp_ps_mask(m, d2, _mm512_mul_ps(cut, cut), _CMP_LE_OQ);
+    const __m512i id = _mm512_maskz_loadu_epi32(m, c.id + k);
+    const __m512i fl = _mm512_maskz_cvtepu8_epi32(m, _mm_maskz_loadu_epi8(m, c.flags + k));
+    const __m512i bd = _mm512_maskz_loadu_epi32(m, c.body + k);
+    const __mmask16 excluded = _mm512_cmpeq_epi32_mask(id, self) | _mm512_test_epi32_mask(fl, skip) |
+                               (in_body & _mm512_cmpeq_epi32_mask(bd, body)) | _mm512_cmpeq_epi32_mask(id, p0) |
+                               _mm512_cmpeq_epi32_mask(id, p1) | _mm512_cmpeq_epi32_mask(id, p2) |
+                               _mm512_cmpeq_epi32_mask(id, p3);
+    const __mmask16 keep = pass & static_cast<__mmask16>(~excluded);
+    _mm512_storeu_si512(out + cnt, _mm512_maskz_compress_epi32(keep, id));
     cnt += static_cast<std::size_t>(__builtin_popcount(keep));
   }
 #else
@@ -369,7 +377,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         };
         std::size_t total = 0;
         for_each_run([&](std::int32_t k0, std::int32_t k1) { total += static_cast<std::size_t>(k1 - k0); });
-        if (buf.size() < used + total + 8) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
+        if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
         std::int32_t* out = buf.data() + used;
         const Searcher who = searcher(i, p.fixed[i] != 0 ? kFixedFlag : 0);
         std::size_t kept = 0;
@@ -435,7 +443,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         std::size_t kept = 0;
         if (wcur < nwide && static_cast<std::size_t>(wide_[wcur]) == i) {  // scanned apart: its row from there
           kept = static_cast<std::size_t>(wide_len_[wcur]);
-          if (buf.size() < used + kept + 8) buf.resize(used + kept + (used + kept) / 4 + 256);  // kept between builds
+          if (buf.size() < used + kept + kRoom) buf.resize(used + kept + (used + kept) / 4 + 256);  // kept between builds
           out = buf.data() + used;
           const std::int32_t* from = wide_buf_[wide_thread_[wcur]].data() + wide_start_[wcur];
           std::copy(from, from + kept, out);
@@ -480,7 +488,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
             }
           }
           total += pend - pcur;
-          if (buf.size() < used + total + 8) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
+          if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
           out = buf.data() + used;
           // The exclusions (itself, two fixed particles, a wide particle, two of one rigid body, a
           // bonded pair) in the cut-off test: a particle's bonded partners (two to four along a
