@@ -51,6 +51,8 @@ json bench_report(const Simulation& sim, int steps, int threads, double wall) {
           // each pair in both particles' counts
           {"overlapping_pairs_per_particle", static_cast<double>(2 * sim.scratch.touching_pairs()) / n},
           {"longest_row", sim.neighbors.longest_row()},
+          // rows scanned apart at the last build (NeighborList::scan_wide_apart)
+          {"wide_rows", sim.neighbors.wide_rows()},
           {"bytes_per_particle", bytes / n},
           {"huge_pages", huge_pages_report()},
           {"thread_shares", thread_shares_report(sim)},
