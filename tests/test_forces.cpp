@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -344,6 +345,51 @@ void check_neighbor_list(double width, double thickness) {
 
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThinSheet) { check_neighbor_list(1.2, 0.03); }
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThickStack) { check_neighbor_list(0.6, 0.6); }
+
+// A state that went bad in this step's drift reaches the build before the step's check catches
+// it: a particle whose velocity is not a number must not make the build fault (its conservative
+// radius lands in no histogram bin, its cell in none of the grid). It lists nothing and nothing
+// lists it; the rest of the list is built as without it, wide rows included.
+TEST(NeighborList, ABuildOverANonFiniteParticleDoesNotFault) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  ParticleState p;
+  const int n = 400;
+  for (int i = 0; i < n; ++i) {
+    ParticleInit pi;
+    pi.position = {0.4 * u(rng), 0.4 * u(rng), 0.03 * u(rng)};
+    pi.velocity = i % 40 == 0 ? Vec3{0.0, 0.0, 1.0 + u(rng)} : Vec3{};  // a few fast ones: wide rows
+    pi.semi_axes = {0.01, 0.008, 0.006};
+    pi.mass = 1e-5;
+    p.add(pi);
+  }
+  BondTable bonds;
+  bonds.finalize(n);
+  std::vector<double> reach(n, 0.01);
+  auto build = [&](NeighborList& nl) {
+    nl.skin = 0.004;
+    nl.horizon = 0.02;
+    nl.wide_share = 20;
+    nl.build(p, bonds, reach);
+  };
+  NeighborList clean;
+  build(clean);
+  ASSERT_GT(clean.wide_rows(), 0u);
+  const int bad = 17;
+  const std::vector<int> near_bad(clean.row(bad), clean.row(bad) + clean.count(bad));
+  p.vx[bad] = std::numeric_limits<double>::quiet_NaN();
+  NeighborList nl;
+  ASSERT_NO_THROW(build(nl));
+  EXPECT_EQ(nl.count(bad), 0);
+  EXPECT_EQ(nl.slots() + 2 * near_bad.size(), clean.slots());
+  for (int i = 0; i < n; ++i) {
+    if (i == bad) continue;
+    std::vector<int> expected;
+    for (int k = 0; k < clean.count(i); ++k)
+      if (clean.row(i)[k] != bad) expected.push_back(clean.row(i)[k]);
+    EXPECT_EQ(std::vector<int>(nl.row(i), nl.row(i) + nl.count(i)), expected) << "row " << i;
+  }
+}
 
 // The list's promise over time: particles at rest, moving together, moving every which way, under
 // constant accelerations and given sudden kicks (then, in a second half, at constant velocities

@@ -244,7 +244,9 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
 #pragma omp parallel for schedule(static) reduction(+ : hist[:kBins]) reduction(max : rbody)
     for (std::size_t i = 0; i < n; ++i) {
       const double rc = rc_of(i);
-      hist[std::min(kBins - 1, static_cast<int>(rc / rmax * kBins))] += 1;
+      // (the top bin for the widest, and for a radius that is not a number, which a state that
+      // went bad in this step's drift can give before the step's check catches it)
+      hist[rc < rmax ? std::min(kBins - 1, static_cast<int>(rc / rmax * kBins)) : kBins - 1] += 1;
       rbody = std::max(rbody, assembled && i >= nscan ? rc : 0.0);
     }
     const std::size_t most = wide_share > 0 ? n / wide_share : 0;
