@@ -230,7 +230,7 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
   // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
   // about as many cells as the sheet has particles per layer.
   // The particles scanned apart (scan_wide_apart): those whose conservative radius (+ kSlack,
-  // rc_of) is above rcut, at most 1 / kWideShare of them, found from a histogram of the radii.
+  // rc_of) is above rcut, at most 1 / wide_share of them, found from a histogram of the radii.
   // Every other particle has rc_of <= rcut, so a pair of them within the cut-off (at most
   // rc_of(i) + rc_of(j) apart) lies in adjacent columns of cells 2 rcut wide. A rigid body's
   // particles whose rows are assembled are never wide.
@@ -332,6 +332,29 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     }
     return still;
   };
+  // The candidate runs of columns [xa, xb] x [ya, yb] within [zlo, zhi], each handed to
+  // take(first place, past the last). A few layers: a row's columns are adjacent in the packed
+  // arrays and are taken whole, as one run (the distance filter is cheaper per candidate than the
+  // z window's binary searches); a thick stack gets its z window per column.
+  auto for_each_run = [&](int xa, int xb, int ya, int yb, double zlo, double zhi, auto&& take) {
+    const float* sz = sz_.data();
+    for (int y = ya; y <= yb; ++y) {
+      const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
+      if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
+        take(cell_start_[row0 + xa], cell_start_[row0 + xb + 1]);
+        continue;
+      }
+      for (int x = xa; x <= xb; ++x) {
+        const float* b = sz + cell_start_[row0 + x];
+        const float* e = sz + cell_start_[row0 + x + 1];
+        const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
+        const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
+        take(static_cast<std::int32_t>(lo_it - sz), static_cast<std::int32_t>(hi_it - sz));
+      }
+    }
+  };
+  const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
+                        svz_.data(), half,       cell_items_.data(), sflags_.data(), sbody_.data()};
   const int nthreads = omp_get_max_threads();
   // The wide particles' rows, scanned first: each in a window of columns wide enough for any
   // partner (rc_of(i) + rmax), every particle a candidate. Their pairs with the particles that are
@@ -347,9 +370,6 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       const int t = omp_get_thread_num();
       std::vector<std::int32_t>& buf = wide_buf_[t];  // (sized to the team when the wide were found)
       std::size_t used = 0;
-      const float* sz = sz_.data();
-      const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
-                            svz_.data(), half,       cell_items_.data(), sflags_.data(), sbody_.data()};
 #pragma omp for schedule(dynamic, 4)
       for (std::size_t w = 0; w < nwide; ++w) {
         const std::size_t i = static_cast<std::size_t>(wide_[w]);
@@ -359,31 +379,16 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
         const int ky = static_cast<int>(std::min(std::ceil(reach / csy), static_cast<double>(ncy)));
         const int xa = std::max(cx - kx, 0), xb = std::min(cx + kx, ncx - 1);
         const int ya = std::max(cy - ky, 0), yb = std::min(cy + ky, ncy - 1);
-        // Each row of columns in the window as one run where it holds few (as for the other
-        // rows below), else each column's places within reach in z. Run once to count, once to scan.
-        auto for_each_run = [&](auto&& take) {
-          for (int y = ya; y <= yb; ++y) {
-            const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
-            if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
-              take(cell_start_[row0 + xa], cell_start_[row0 + xb + 1]);
-              continue;
-            }
-            for (int x = xa; x <= xb; ++x) {
-              const float* b = sz + cell_start_[row0 + x];
-              const float* e = sz + cell_start_[row0 + x + 1];
-              const float* lo_it = std::lower_bound(b, e, zi - reach, [](float a, double v) { return a < v; });
-              const float* hi_it = std::upper_bound(lo_it, e, zi + reach, [](double v, float a) { return v < a; });
-              take(static_cast<std::int32_t>(lo_it - sz), static_cast<std::int32_t>(hi_it - sz));
-            }
-          }
-        };
+        // (once to count, once to scan)
         std::size_t total = 0;
-        for_each_run([&](std::int32_t k0, std::int32_t k1) { total += static_cast<std::size_t>(k1 - k0); });
+        for_each_run(xa, xb, ya, yb, zi - reach, zi + reach,
+                     [&](std::int32_t k0, std::int32_t k1) { total += static_cast<std::size_t>(k1 - k0); });
         if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
         std::int32_t* out = buf.data() + used;
         const Searcher who = searcher(i, p.fixed[i] != 0 ? kFixedFlag : 0);
         std::size_t kept = 0;
-        for_each_run([&](std::int32_t k0, std::int32_t k1) { kept = within_cut(columns, who, k0, k1, out, kept); });
+        for_each_run(xa, xb, ya, yb, zi - reach, zi + reach,
+                     [&](std::int32_t k0, std::int32_t k1) { kept = within_cut(columns, who, k0, k1, out, kept); });
         kept = drop_bonded(i, out, kept);
         std::sort(out, out + kept);
         wide_thread_[w] = t;
@@ -421,9 +426,6 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     std::vector<std::int32_t>& tails = thread_tails_[t];
     tails.assign(n - nscan, 0);  // (kept between builds: no allocation once sized)
     std::size_t used = 0;
-    const float* sz = sz_.data();
-    const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
-                          svz_.data(), half,       cell_items_.data(), sflags_.data(), sbody_.data()};
 #pragma omp for schedule(dynamic, 1) nowait
     for (std::size_t ch = 0; ch < nchunk; ++ch) {
       mine.push_back(static_cast<std::int32_t>(ch));
@@ -463,32 +465,14 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
           std::int32_t k0[9], k1[9];
           int ncol = 0;
           std::size_t total = 0;
-          const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, ncx - 1);
-          for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ncy - 1); ++y) {
-            const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
-            // A few layers: the row's three columns are adjacent in the packed arrays and are taken
-            // whole, as one run (the distance filter is cheaper per candidate than the z window's
-            // binary searches); a thick stack gets its z window per column.
-            if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
-              k0[ncol] = cell_start_[row0 + xa];
-              k1[ncol] = cell_start_[row0 + xb + 1];
-              total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
-              ncol += k1[ncol] > k0[ncol] ? 1 : 0;
-              continue;
-            }
-            for (int x = xa; x <= xb; ++x) {
-              const std::size_t c = row0 + x;
-              const float* b = sz + cell_start_[c];
-              const float* e = sz + cell_start_[c + 1];
-              const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
-              const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
-              if (hi_it == lo_it) continue;
-              k0[ncol] = static_cast<std::int32_t>(lo_it - sz);
-              k1[ncol] = static_cast<std::int32_t>(hi_it - sz);
-              total += static_cast<std::size_t>(k1[ncol] - k0[ncol]);
-              ++ncol;
-            }
-          }
+          for_each_run(std::max(cx - 1, 0), std::min(cx + 1, ncx - 1), std::max(cy - 1, 0), std::min(cy + 1, ncy - 1), zlo,
+                       zhi, [&](std::int32_t a, std::int32_t b) {
+                         if (b == a) return;
+                         k0[ncol] = a;
+                         k1[ncol] = b;
+                         total += static_cast<std::size_t>(b - a);
+                         ++ncol;
+                       });
           total += pend - pcur;
           if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
           out = buf.data() + used;
