@@ -341,6 +341,22 @@ void check_neighbor_list(double width, double thickness) {
   EXPECT_EQ(uniform.wide_rows(), 0u);
   expect_same_list(uniform);
 }
+// n equal ellipsoids at random in the box [0, box), particle i with velocity_of(i) (drawn after
+// its position, from the same generator).
+template <class Velocity>
+ParticleState random_cloud(std::mt19937& rng, int n, const Vec3& box, Velocity&& velocity_of) {
+  std::uniform_real_distribution<double> u(0, 1);
+  ParticleState p;
+  for (int i = 0; i < n; ++i) {
+    ParticleInit pi;
+    pi.position = {box.x * u(rng), box.y * u(rng), box.z * u(rng)};
+    pi.velocity = velocity_of(i);
+    pi.semi_axes = {0.01, 0.008, 0.006};
+    pi.mass = 1e-5;
+    p.add(pi);
+  }
+  return p;
+}
 }  // namespace
 
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThinSheet) { check_neighbor_list(1.2, 0.03); }
@@ -353,16 +369,10 @@ TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThickStack) { ch
 TEST(NeighborList, ABuildOverANonFiniteParticleDoesNotFault) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
-  ParticleState p;
   const int n = 400;
-  for (int i = 0; i < n; ++i) {
-    ParticleInit pi;
-    pi.position = {0.4 * u(rng), 0.4 * u(rng), 0.03 * u(rng)};
-    pi.velocity = i % 40 == 0 ? Vec3{0.0, 0.0, 1.0 + u(rng)} : Vec3{};  // a few fast ones: wide rows
-    pi.semi_axes = {0.01, 0.008, 0.006};
-    pi.mass = 1e-5;
-    p.add(pi);
-  }
+  ParticleState p = random_cloud(rng, n, {0.4, 0.4, 0.03}, [&](int i) {
+    return i % 40 == 0 ? Vec3{0.0, 0.0, 1.0 + u(rng)} : Vec3{};  // a few fast ones: wide rows
+  });
   BondTable bonds;
   bonds.finalize(n);
   std::vector<double> reach(n, 0.01);
@@ -400,18 +410,13 @@ TEST(NeighborList, ABuildOverANonFiniteParticleDoesNotFault) {
 TEST(NeighborList, NoPairComesIntoReachUnlistedBetweenBuilds) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0, 1);
-  ParticleState p;
   const int n = 500;
-  for (int i = 0; i < n; ++i) {
-    ParticleInit pi;
-    pi.position = {0.25 * u(rng), 0.25 * u(rng), 0.08 * u(rng)};
+  ParticleState p = random_cloud(rng, n, {0.25, 0.25, 0.08}, [&](int i) {
     const int group = i % 3;
-    if (group == 1) pi.velocity = {0.3, 0.0, 0.05};  // moving together
-    if (group == 2) pi.velocity = {0.4 * u(rng) - 0.2, 0.4 * u(rng) - 0.2, 0.4 * u(rng) - 0.2};
-    pi.semi_axes = {0.01, 0.008, 0.006};
-    pi.mass = 1e-5;
-    p.add(pi);
-  }
+    if (group == 1) return Vec3{0.3, 0.0, 0.05};  // moving together
+    if (group == 2) return Vec3{0.4 * u(rng) - 0.2, 0.4 * u(rng) - 0.2, 0.4 * u(rng) - 0.2};
+    return Vec3{};
+  });
   BondTable bonds;
   bonds.finalize(n);
   std::vector<double> reach(n);
