@@ -13,12 +13,8 @@
 namespace weft {
 
 namespace {
-// Every per-particle and per-bar double array of the scratch, in one place for sizing and for the
+// Every per-particle double array of the scratch, in one place for sizing and for the
 // memory count (S is ForceScratch or const ForceScratch).
-template <class S>
-auto bar_arrays(S& s) {
-  return std::array{&s.bar_fx, &s.bar_fy, &s.bar_fz, &s.bar_tx, &s.bar_ty, &s.bar_tz, &s.bar_strain, &s.bar_heat};
-}
 template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.reach, &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_conduction,
@@ -37,7 +33,7 @@ void ForceScratch::resize_particles(std::size_t n) {
 std::size_t ForceScratch::bytes() const {
   std::size_t b = 0;
   for (const auto* v : particle_arrays(*this)) b += v->capacity() * sizeof(double);
-  for (const auto* v : bar_arrays(*this)) b += v->capacity() * sizeof(double);
+  b += bars.capacity() * sizeof(BarRecord);
   for (const auto& a : arenas) b += a.capacity() * sizeof(PairRecord);
   for (const auto& st : stages) b += st.bytes();
   for (const auto& st : contact_stages) b += st.bytes();
@@ -54,7 +50,7 @@ std::uint32_t ForceScratch::intern(const ContactType& t, ContactTypeIndex& index
 }
 
 void ForceScratch::resize_bars(std::size_t n) {
-  for (auto* v : bar_arrays(*this)) v->assign(n, 0.0);
+  bars.assign(n, BarRecord{});
 }
 
 void ForceScratch::reset_share_counters(int nshares) {
@@ -773,7 +769,7 @@ void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {
 
 void compute_bar_forces(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s) {
   const std::size_t nb = bonds.bars();
-  if (s.bar_fx.size() != nb) s.resize_bars(nb);
+  if (s.bars.size() != nb) s.resize_bars(nb);
   // Pass A, once per bar: tension (eq 4.36), rotational penalty (eq 4.37), stored energies, and
   // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
   // The bars run in the order of their first particle i; the second, j, is anywhere in the
@@ -804,22 +800,23 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
       const Quat ei = p.orientation(i);
       const Quat ej = p.orientation(j);
       const Vec3 t = penalty.torque_on_i(V0, mu, dmg, ei, ej);  // on i; -t on j
-      s.bar_fx[b] = f.x; s.bar_fy[b] = f.y; s.bar_fz[b] = f.z;
-      s.bar_tx[b] = t.x; s.bar_ty[b] = t.y; s.bar_tz[b] = t.z;
-      s.bar_strain[b] = eps;
+      ForceScratch::BarRecord& out = s.bars[b];
+      out.fx = f.x; out.fy = f.y; out.fz = f.z;
+      out.tx = t.x; out.ty = t.y; out.tz = t.z;
+      out.strain = eps;
       const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
       double heat = 0.0;
       if (dd > 0) {
         const double rot0 = penalty.energy(V0, mu, 0.0, ei, ej);  // undamaged rotational energy
         heat = 0.5 * (TensionBar::energy_release_per_damage(V0, E, l, l0) + rot0) * dd;
       }
-      s.bar_heat[b] = heat;
+      out.heat = heat;
     }
   }
   s.bar_split.rebalance();
-  // Pass B, per particle: gather its bars (each particle writes only itself), in two loops of
-  // fewer arrays each: forces and torques, then strain, heat and stiffness. The particles past
-  // the last one with a bar (a rigid body's) get what their gather would give, in plain fills.
+  // Pass B, per particle: gather its bars (each particle writes only itself), one record (one
+  // line) per bar. The particles past the last one with a bar (a rigid body's) get what their
+  // gather would give, in plain fills.
   const std::size_t n = std::min(p.size(), bonds.bonded_end);
 #pragma omp parallel
   {
@@ -829,32 +826,27 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     }
 #pragma omp for schedule(static) nowait
     for (std::size_t i = n; i < p.size(); ++i) p.stiffness[i] = s.bar_k[i];
-    // (one range of particles per thread for both loops, cut by the threads' speeds: ThreadSplit)
+    // (one range of particles per thread, cut by the threads' speeds: ThreadSplit)
     const SplitPart part(s.bar_gather_split, n);
+    const ForceScratch::BarRecord* __restrict bars = s.bars.data();
     for (std::size_t i = part.first; i < part.last; ++i) {
       const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
       Vec3 f{}, t{};
+      double eps_sum = 0, heat = 0;
       for (std::int32_t h = b0; h < b1; ++h) {
         // (which end i is, from the half-bar itself: reading bi[b] was one more line per bar
         // whose first particle is elsewhere)
         const std::int32_t half = bonds.half_bar[h];
-        const std::int32_t b = BondTable::bar_of(half);
+        const ForceScratch::BarRecord& bar = bars[BondTable::bar_of(half)];
         const double sign = BondTable::first_end(half) ? 1.0 : -1.0;
-        f += Vec3{s.bar_fx[b], s.bar_fy[b], s.bar_fz[b]} * sign;
-        t += Vec3{s.bar_tx[b], s.bar_ty[b], s.bar_tz[b]} * sign;
+        f += Vec3{bar.fx, bar.fy, bar.fz} * sign;
+        t += Vec3{bar.tx, bar.ty, bar.tz} * sign;
+        eps_sum += bar.strain;
+        heat += bar.heat;
       }
       if (p.fixed[i]) f = t = Vec3{};
       p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
       p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
-    }
-    for (std::size_t i = part.first; i < part.last; ++i) {
-      const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
-      double eps_sum = 0, heat = 0;
-      for (std::int32_t h = b0; h < b1; ++h) {
-        const std::int32_t b = BondTable::bar_of(bonds.half_bar[h]);
-        eps_sum += s.bar_strain[b];
-        heat += s.bar_heat[b];
-      }
       p.stiffness[i] = s.bar_k[i];
       p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
       s.heat_damage[i] = heat;

@@ -29,8 +29,13 @@ struct ForceScratch {
   std::vector<double> heat_damage, heat_viscous;      // this step's heat per particle (friction's: friction_heat_of)
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
   // Per bar: force and torque on its first particle (minus on the second), strain and this
-  // step's damage heat per end. (Stored energies are computed on demand: bar_energies().)
-  std::vector<double> bar_fx, bar_fy, bar_fz, bar_tx, bar_ty, bar_tz, bar_strain, bar_heat;
+  // step's damage heat per end, in one record of one cache line: pass B gathers each bar from
+  // both of its ends, and the end that is not its first is anywhere in the bar order, where eight
+  // arrays cost eight lines. (Stored energies are computed on demand: bar_energies().)
+  struct alignas(64) BarRecord {
+    double fx, fy, fz, tx, ty, tz, strain, heat;
+  };
+  std::vector<BarRecord> bars;
   // Per particle: the undamaged translational stiffness of its bars (the time step bound; damage
   // only lowers it, so this is conservative). The rotational one is ParticleState::rot_stiffness.
   std::vector<double> bar_k;
