@@ -829,11 +829,17 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     // (one range of particles per thread, cut by the threads' speeds: ThreadSplit)
     const SplitPart part(s.bar_gather_split, n);
     const ForceScratch::BarRecord* __restrict bars = s.bars.data();
+    // The record of a bar whose first particle is elsewhere is fetched kGatherAhead half-bars
+    // ahead (alternating at the 48 us checkpoint: bars 15.8-16.6 against 16.4-17.6 ns per
+    // particle-step; 32 ahead about the same).
+    constexpr std::int32_t kGatherAhead = 16;
+    const std::int32_t halves = n > 0 ? bonds.offset[n] : 0;
     for (std::size_t i = part.first; i < part.last; ++i) {
       const std::int32_t b0 = bonds.offset[i], b1 = bonds.offset[i + 1];
       Vec3 f{}, t{};
       double eps_sum = 0, heat = 0;
       for (std::int32_t h = b0; h < b1; ++h) {
+        if (h + kGatherAhead < halves) __builtin_prefetch(bars + BondTable::bar_of(bonds.half_bar[h + kGatherAhead]));
         // (which end i is, from the half-bar itself: reading bi[b] was one more line per bar
         // whose first particle is elsewhere)
         const std::int32_t half = bonds.half_bar[h];
