@@ -34,6 +34,14 @@ json huge_pages_report() {
   return {{"requested", requested}, {"bytes", kib * 1024}};
 }
 
+// `count` steps as a run takes the steps nothing reads after: each but the last ending with the
+// next one's first half kick and drift (Simulation::StepEnd::continues; a run ends one in about 40
+// observed, for its history rows).
+void run_steps(Simulation& sim, int count) {
+  for (int k = 0; k < count; ++k)
+    sim.step(k + 1 < count ? Simulation::StepEnd::continues : Simulation::StepEnd::observed);
+}
+
 // What both benchmarks report of `steps` timed steps (wall seconds) on `threads` threads: the
 // rate, the neighbour list's statistics, the heap memory and the phases.
 json bench_report(const Simulation& sim, int steps, int threads, double wall) {
@@ -80,10 +88,10 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
   if (threads > 0) omp_set_num_threads(threads);
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   Simulation sim(s);
-  for (int k = 0; k < 20; ++k) sim.step();
+  run_steps(sim, 20);
   sim.reset_phase_times();
   const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < steps; ++k) sim.step();
+  run_steps(sim, steps);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   json j = bench_report(sim, steps, nt, wall);
   j["workload"] = fmt::format(
@@ -116,10 +124,10 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
     if (skin_steps >= 0) sim.params.skin_speed_steps = skin_steps;
     if (skin_cm > 0) sim.params.skin = sim.neighbors.skin = skin_cm;
     const double t_start = sim.time();
-    for (int i = 0; i < warm_up; ++i) sim.step();
+    run_steps(sim, warm_up);
     sim.reset_phase_times();
     const auto t0 = std::chrono::steady_clock::now();
-    for (int i = 0; i < steps; ++i) sim.step();
+    run_steps(sim, steps);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
     runs.push_back(ns);

@@ -88,6 +88,78 @@ TEST(Impact, SkippedCompressionUpdatesChangeNothing) {
   EXPECT_GT(skipping.scratch.touching_pairs(), 100u);
 }
 
+// A step that ends with StepEnd::continues does the next step's first half kick and drift in the
+// same pass as its own second half kick (Simulation::kick_into_next), and the friction heat
+// takes v(n+1) from the copies that pass made. Every value must be the one the two passes give:
+// runs of 400 steps through contact, heating and failure, one of plain steps, one continuing every
+// step and one continuing all but every seventh, end in the same state to the bit, with the same
+// kinetic energy after every step and the same sums in the ledger.
+TEST(Impact, StepsThatContinueGiveTheSameNumbersAsStepsThatEnd) {
+  const Scenario s = small_patch(600, 30);
+  Simulation plain(s), fused(s), mixed(s);
+  for (int k = 0; k < 400; ++k) {
+    const bool last = k + 1 == 400;
+    plain.step();
+    fused.step(last ? Simulation::StepEnd::observed : Simulation::StepEnd::continues);
+    mixed.step(last || k % 7 == 6 ? Simulation::StepEnd::observed : Simulation::StepEnd::continues);
+    ASSERT_EQ(plain.translational_kinetic(), fused.translational_kinetic()) << "step " << k;
+    ASSERT_EQ(plain.translational_kinetic(), mixed.translational_kinetic()) << "step " << k;
+    ASSERT_EQ(plain.dt(), fused.dt()) << "step " << k;
+    ASSERT_EQ(fused.drift_pending(), !last);
+  }
+  EXPECT_FALSE(mixed.drift_pending());
+  for (const Simulation* other : {&fused, &mixed}) {
+    const auto& a = plain.particles;
+    const auto& b = other->particles;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
+      ASSERT_EQ(a.vz[i], b.vz[i]) << "particle " << i;
+      ASSERT_EQ(a.qw[i], b.qw[i]) << "particle " << i;
+      ASSERT_EQ(a.lx[i], b.lx[i]) << "particle " << i;
+      ASSERT_EQ(a.internal_energy[i], b.internal_energy[i]) << "particle " << i;
+      ASSERT_EQ(a.temperature[i], b.temperature[i]) << "particle " << i;
+      ASSERT_EQ(a.damage[i], b.damage[i]) << "particle " << i;
+    }
+    EXPECT_EQ(plain.time(), other->time());
+    EXPECT_EQ(plain.bodies[0].velocity.z, other->bodies[0].velocity.z);
+    const EnergyLedger ea = plain.energy(), eb = other->energy();
+    EXPECT_EQ(ea.dissipated_damage, eb.dissipated_damage);
+    EXPECT_EQ(ea.dissipated_viscous, eb.dissipated_viscous);
+    EXPECT_EQ(ea.dissipated_friction, eb.dissipated_friction);
+    EXPECT_EQ(ea.target_kinetic, eb.target_kinetic);
+    EXPECT_EQ(ea.target_rotational, eb.target_rotational);
+  }
+  // the run did what the check needs: contact, friction heat and failure
+  const EnergyLedger e = plain.energy();
+  EXPECT_GT(e.dissipated_friction, 0);
+  EXPECT_GT(e.dissipated_damage, 0);
+  EXPECT_GT(plain.failed_particles(), 0);
+}
+
+// A run ends a step observed wherever something reads the state after it (a history row, a
+// snapshot, a checkpoint, the end, a possible stop) and continues the others. Its results are those
+// of a run that ends every step observed, for a perforation and for a stop (whose velocity, not a
+// known time, decides it).
+TEST(Impact, ARunThatContinuesItsStepsGivesTheResultsOfOneThatDoesNot) {
+  for (const double v : {600.0, 30.0}) {
+    const Scenario s = small_patch(v, v > 100 ? 30 : 120);
+    RunOptions every = quiet();
+    every.fuse_steps = false;
+    const auto a = run_scenario(s, every);
+    const auto b = run_scenario(s, quiet());
+    EXPECT_EQ(a["outcome"], b["outcome"]) << v << " m/s";
+    EXPECT_EQ(a["outcome_reason"], b["outcome_reason"]) << v << " m/s";
+    EXPECT_EQ(a["steps"], b["steps"]) << v << " m/s";
+    EXPECT_EQ(a["end_time_us"], b["end_time_us"]) << v << " m/s";
+    EXPECT_EQ(a["projectile_axial_velocity_end_m_s"], b["projectile_axial_velocity_end_m_s"]) << v << " m/s";
+    EXPECT_EQ(a["failed_particles"], b["failed_particles"]) << v << " m/s";
+    EXPECT_EQ(a["energy_j"], b["energy_j"]) << v << " m/s";
+    // (the runs differ: most of the second's steps continued, none of the first's)
+    EXPECT_EQ(a["steps_continued"].get<long>(), 0);
+    EXPECT_GT(b["steps_continued"].get<long>(), b["steps"].get<long>() / 2) << v << " m/s";
+  }
+}
+
 // The integrator's, the damage, the bar and the heat loops cut their ranges among the threads by
 // the threads' measured speeds (ThreadSplit). Where the cuts fall must change nothing: two runs
 // with the cuts held far apart, one each way, and one whose cuts move freely, are the same to the

@@ -18,7 +18,8 @@ namespace {
 template <class S>
 auto particle_arrays(S& s) {
   return std::array{&s.reach, &s.damage_increment, &s.heat_damage, &s.heat_viscous, &s.heat_conduction,
-                    &s.wx, &s.wy, &s.wz, &s.eos_stiffness, &s.bar_k};
+                    &s.wx, &s.wy, &s.wz, &s.eos_stiffness, &s.bar_k, &s.vx_end, &s.vy_end, &s.vz_end,
+                    &s.wx_end, &s.wy_end, &s.wz_end};
 }
 }  // namespace
 
@@ -752,7 +753,7 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
   });
 }
 
-void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {
+void compute_friction_heat(const SlipVelocities& v, double dt, ForceScratch& s) {
   // Each sliding pair once: its friction force times the slip it works against, the mean over
   // the coming step (the same from either particle: both flip sign), at the contact point where
   // pass 2 applied it (the positions have not moved since).
@@ -761,8 +762,8 @@ void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s) {
     if (f.x == 0 && f.y == 0 && f.z == 0) return;
     const std::int32_t i = rec.i, j = rec.j;
     const ContactPoint cp = stored_contact_point(rec);
-    const Vec3 gbar = contact_slip(cp, Vec3{p.vx[i], p.vy[i], p.vz[i]}, Vec3{s.wx[i], s.wy[i], s.wz[i]},
-                                   Vec3{p.vx[j], p.vy[j], p.vz[j]}, Vec3{s.wx[j], s.wy[j], s.wz[j]});
+    const Vec3 gbar = contact_slip(cp, Vec3{v.vx[i], v.vy[i], v.vz[i]}, Vec3{v.wx[i], v.wy[i], v.wz[i]},
+                                   Vec3{v.vx[j], v.vy[j], v.vz[j]}, Vec3{v.wx[j], v.wy[j], v.wz[j]});
     rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
   });
 }

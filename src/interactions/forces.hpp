@@ -40,6 +40,10 @@ struct ForceScratch {
   // only lowers it, so this is conservative). The rotational one is ParticleState::rot_stiffness.
   std::vector<double> bar_k;
   std::vector<double> wx, wy, wz;                     // world angular velocity (rigid body's for its particles)
+  // The velocities and world angular velocities at the end of a step, v(n+1) and omega(n+1), for
+  // its friction heat, where the step ended with the next step's first half kick and drift
+  // already done (Simulation::step(StepEnd::continues)), so p.v* and w* are of the next step.
+  std::vector<double> vx_end, vy_end, vz_end, wx_end, wy_end, wz_end;
   std::vector<double> eos_stiffness;                  // dP/dV-based bulk stiffness per particle, this step
   std::vector<std::int32_t> contacts;                 // contacts with a contact area, per particle
   // 1 where the particle's pressure, internal energy and bulk stiffness are those of its current
@@ -268,11 +272,16 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
                             const std::vector<Material>& materials, double dt, ForceScratch& s);
 // The heat of this step's friction (eqs 5.43-5.44): each pair's friction force times the pair's
 // mean slip over the coming step, at the contact point pass 2 stored with the force (each
-// particle's share: friction_heat_of). Runs after the second half kick, so p.v* hold v(n+1) and
-// s.w* the matching angular velocities (Simulation::kick): in velocity Verlet,
+// particle's share: friction_heat_of). Runs after the second half kick, on v(n+1) and the
+// matching angular velocities (Simulation::kick): in velocity Verlet,
 // v(n+3/2) = v(n+1/2) + F(n+1) dt / m exactly, so v(n+1) is the mean velocity of the coming step
 // and this is the work the force does. The ledger then closes.
-void compute_friction_heat(const ParticleState& p, double dt, ForceScratch& s);
+// The velocities it reads: p.v* and s.w* after Simulation::kick, or the step end's s.v*_end and
+// s.w*_end where the step also did the next one's first half kick and drift.
+struct SlipVelocities {
+  const double *vx, *vy, *vz, *wx, *wy, *wz;
+};
+void compute_friction_heat(const SlipVelocities& v, double dt, ForceScratch& s);
 // Particle i's share of this step's friction heat, after compute_friction_heat: half of each of
 // its pairs', all of it when the partner is fixed (0 for a fixed particle). Gathered where the
 // heat is deposited, in the same loop.

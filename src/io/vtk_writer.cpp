@@ -328,9 +328,13 @@ void SnapshotSeries::write(const Simulation& sim) {
   seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+bool SnapshotSeries::due(double t) const {
+  if (!active_ || (!series_.empty() && t < next_ - 1e-9 * interval_)) return false;
+  return series_.empty() || t > series_.back().time_us;
+}
+
 void SnapshotSeries::maybe_write(const Simulation& sim) {
-  if (!active_ || (!series_.empty() && sim.time() < next_ - 1e-9 * interval_)) return;
-  if (!series_.empty() && sim.time() <= series_.back().time_us) return;
+  if (!due(sim.time())) return;
   write(sim);
   next_ = (std::floor(sim.time() / interval_ + 1e-9) + 1) * interval_;
 }

@@ -74,6 +74,7 @@ class SnapshotSeries {
   SnapshotSeries(const std::string& dir, double interval_us, double resume_time_us = -1.0);
   bool active() const { return active_; }
   void maybe_write(const Simulation& sim);  // writes when due
+  bool due(double time_us) const;           // whether maybe_write at that time would write
   void finish(const Simulation& sim);       // the final state, unless just written
   nlohmann::json summary() const;           // count, seconds spent, folder
 

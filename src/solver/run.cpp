@@ -102,10 +102,31 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   int checkpoint_count = 0;        // written by this process (a resumed run counts its own)
   double checkpoint_seconds = 0;
 
+  // Whether anything reads the particles after the coming step (Simulation::StepEnd): a history
+  // row, a snapshot, a checkpoint, the end, or a stop. A perforation is decided by a time already
+  // known; a stop by the velocity after the step, so steps end observed once the last step's
+  // change of velocity, eight times over, would reach zero (a stop found after a step that did
+  // not end observed takes one more step, which does: finishing).
+  double v_last = sim.projectile_axial_velocity();  // before the last step
+  long steps_continued = 0;
+  bool finishing = false;
+  auto observed_after = [&](double t_next, double v_now) {
+    if (!opt.fuse_steps || opt.before_step || finishing) return true;
+    if (t_next >= s.run.end_time_us || t_next >= st.next_history - 1e-12 || snapshots.due(t_next)) return true;
+    if (checkpoints && t_next >= st.next_checkpoint - 1e-12) return true;
+    if (!s.run.stop_when_decided) return false;
+    if (v_now + 8.0 * std::min(0.0, v_now - v_last) <= 0) return true;
+    return st.clear_since >= 0 && t_next - st.clear_since >= clear_time - 1e-9;
+  };
+
   try {
     while (sim.time() < s.run.end_time_us) {
       if (opt.before_step) opt.before_step(sim);
-      sim.step();
+      const double v_now = sim.projectile_axial_velocity();
+      const bool observed = observed_after(sim.time() + sim.dt(), v_now);
+      v_last = v_now;
+      sim.step(observed ? Simulation::StepEnd::observed : Simulation::StepEnd::continues);
+      steps_continued += observed ? 0 : 1;
       // Every step: a non-finite state or a kinetic energy above the total (energy created from
       // nothing) stops the run with a diagnosis.
       if (!sim.state_finite()) sim.check_state();
@@ -113,6 +134,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
         throw RunFailure(fmt::format("kinetic energy {:.4g} J exceeds the initial total {:.4g} J by more than the "
                                      "tolerance at t = {:.4f} us (step {}): the run is unstable; reduce run.time_step_safety",
                                      sim.translational_kinetic() * J, st.E0 * J, sim.time(), sim.steps()));
+      if (finishing) break;  // (the step after a stop that a step not ended observed found)
       const double v = sim.projectile_axial_velocity();
       if (sim.time() >= st.next_history - 1e-12 || sim.time() >= s.run.end_time_us) {
         st.next_history += s.output.history_interval_us;
@@ -130,7 +152,11 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
       if (v <= 0) {
         st.outcome = "stopped";
         st.decided_by = fmt::format("projectile stopped at t = {:.3f} us", sim.time());
-        if (s.run.stop_when_decided) break;
+        if (s.run.stop_when_decided) {
+          if (!sim.drift_pending()) break;
+          finishing = true;  // (one more step, which ends observed)
+          continue;
+        }
       }
       const bool past = sim.projectile_nose_depth() > bottom_depth + s.projectile.standoff_cm;
       if (past && clear_of_fabric(v)) {
@@ -140,7 +166,11 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
           st.decided_by = fmt::format("nose clear of the fabric (or carrying only a fragment that changes the velocity by "
                                       "< {:.1f} % per {:.1f} us) for {:.1f} us after passing it, t = {:.3f} us",
                                       100 * steady_fraction, clear_time, clear_time, sim.time());
-          if (s.run.stop_when_decided) break;
+          if (s.run.stop_when_decided) {
+            if (!sim.drift_pending()) break;
+            finishing = true;
+            continue;
+          }
         }
       } else {
         st.clear_since = -1;
@@ -204,6 +234,9 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["fixed_particles"] = sim.weave.fixed;
   out["bars"] = sim.bonds.bars();
   out["steps"] = sim.steps();
+  // (this process's steps that ended with the next one's first half kick and drift done:
+  // Simulation::StepEnd::continues)
+  out["steps_continued"] = steps_continued;
   out["end_time_us"] = sim.time();
   out["time_step_us"] = sim.steps() > 0 ? sim.time() / sim.steps() : sim.dt();
   out["wall_seconds"] = wall;

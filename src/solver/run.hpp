@@ -20,8 +20,14 @@ struct RunOptions {
   bool progress_tty = false;
   // resume_run only: run on to this later end time (us) instead of the scenario's; 0 = keep it.
   double end_time_us = 0;
-  // Called before every step (instrumentation and fault-injection tests).
+  // Called before every step (instrumentation and fault-injection tests); with it, no step ends
+  // with the next one's first half kick and drift (Simulation::StepEnd).
   std::function<void(Simulation&)> before_step;
+  // Steps whose end nothing reads (no history row, snapshot, checkpoint, end or possible stop
+  // after them) end with the next step's first half kick and drift in the same pass
+  // (Simulation::StepEnd::continues): the same numbers to the bit, one pass over the particles
+  // less per step. false: every step ends observed (tests compare the two).
+  bool fuse_steps = true;
 };
 
 // Runs the scenario; returns the summary (as written to summary.json). Throws InputError for bad

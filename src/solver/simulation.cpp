@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "core/units.hpp"
 #include "geometry/projectile.hpp"
@@ -246,6 +247,7 @@ void Simulation::initialize() {
   init_bar_stiffness(particles, bonds, params.penalty, scratch);
   compute_forces();
   c_.dt = c_.fixed_dt > 0 ? c_.fixed_dt : stable_dt();
+  rotational_omega2_max_ = largest_rotational_omega2();
   initialized_ = true;
 }
 
@@ -316,7 +318,13 @@ void Simulation::compute_forces(PhaseClock* clock) {
 void Simulation::deposit_heat(PhaseClock* clock) {
   auto& p = particles;
   const std::size_t n = p.size();
-  compute_friction_heat(p, c_.dt, scratch);
+  // v(n+1) and omega(n+1): after kick(), the particles' own; after kick_into_next(), their copies
+  const SlipVelocities v = drift_pending_
+                               ? SlipVelocities{scratch.vx_end.data(), scratch.vy_end.data(), scratch.vz_end.data(),
+                                                scratch.wx_end.data(), scratch.wy_end.data(), scratch.wz_end.data()}
+                               : SlipVelocities{p.vx.data(), p.vy.data(), p.vz.data(), scratch.wx.data(),
+                                                scratch.wy.data(), scratch.wz.data()};
+  compute_friction_heat(v, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::friction_heat);
   // The gather of each particle's friction heat waits on its pair records (the pair and its heat,
   // one cache line since the record's fields were reordered, two for the one record in eight
@@ -520,6 +528,142 @@ double Simulation::kick(double h) {
   return wmax2;
 }
 
+double Simulation::largest_omega2() const {
+  const auto& p = particles;
+  const std::size_t n = mobile_end_;
+  const std::uint8_t* __restrict mobile = mobile_.data();
+  const double* __restrict inv_m = p.inv_mass.data();
+  const double* __restrict stiff = p.stiffness.data();
+  double wt2 = 0;
+  // (as kick's loop takes it: a particle that does not move adds 0)
+#pragma omp parallel for simd schedule(static) reduction(max : wt2)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double on = static_cast<double>(mobile[i]);
+    wt2 = std::max(wt2, on * translational_omega2(stiff[i], inv_m[i]));
+  }
+  return std::max(wt2, rotational_omega2_max_);
+}
+
+double Simulation::largest_rotational_omega2() const {
+  const auto& p = particles;
+  double wr2 = 0;
+  for (std::size_t i = 0; i < mobile_end_; ++i)
+    wr2 = std::max(wr2, static_cast<double>(mobile_[i]) *
+                            rotational_omega2(p.rot_stiffness[i], p.inv_ix[i], p.inv_iy[i], p.inv_iz[i]));
+  return wr2;
+}
+
+// kick(h), then kick_drift(hk, hd) of the next step, in one pass over the particles for
+// translation and one for rotation, each value computed as those two compute it (so the numbers
+// are the same to the bit); v(n+1) and omega(n+1) go to scratch.v*_end, w*_end for the friction
+// heat. The two passes read 49 arrays and wrote 25 between them; this one reads 27 and writes 22,
+// and the omega^2 pass before it reads 3 (the kick phases at the full case's 48 us checkpoint:
+// 16.7-19.5 -> 13.4-15.3 ns per particle-step, alternating).
+void Simulation::kick_into_next(double h, double hk, double hd) {
+  auto& p = particles;
+  const std::size_t n = mobile_end_;
+  double* __restrict x = p.x.data(); double* __restrict y = p.y.data(); double* __restrict z = p.z.data();
+  double* __restrict vx = p.vx.data(); double* __restrict vy = p.vy.data(); double* __restrict vz = p.vz.data();
+  double* __restrict qw = p.qw.data(); double* __restrict qx = p.qx.data();
+  double* __restrict qy = p.qy.data(); double* __restrict qz = p.qz.data();
+  double* __restrict lx = p.lx.data(); double* __restrict ly = p.ly.data(); double* __restrict lz = p.lz.data();
+  double* __restrict wx = scratch.wx.data(); double* __restrict wy = scratch.wy.data(); double* __restrict wz = scratch.wz.data();
+  double* __restrict vx1 = scratch.vx_end.data(); double* __restrict vy1 = scratch.vy_end.data();
+  double* __restrict vz1 = scratch.vz_end.data();
+  double* __restrict wx1 = scratch.wx_end.data(); double* __restrict wy1 = scratch.wy_end.data();
+  double* __restrict wz1 = scratch.wz_end.data();
+  const double* __restrict fx = p.fx.data(); const double* __restrict fy = p.fy.data(); const double* __restrict fz = p.fz.data();
+  const double* __restrict tx = p.tx.data(); const double* __restrict ty = p.ty.data(); const double* __restrict tz = p.tz.data();
+  const double* __restrict inv_m = p.inv_mass.data();
+  const double* __restrict m = p.mass.data();
+  const double* __restrict iix = p.inv_ix.data(); const double* __restrict iiy = p.inv_iy.data();
+  const double* __restrict iiz = p.inv_iz.data();
+  const std::uint8_t* __restrict mobile = mobile_.data();
+  const std::uint8_t* __restrict fixed = p.fixed.data();
+  const std::size_t grains = grains_of(n);
+  if (grain_partial_.size() < 3 * grains) grain_partial_.resize(3 * grains);  // (sized at initialize)
+  double* __restrict grain_ke = grain_partial_.data();
+  double checksum = 0;
+#pragma omp parallel reduction(+ : checksum)
+  {
+    const SplitPart part(splits_.kick, n);
+    // Translation (15 arrays):
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      double sum = 0;
+#pragma omp simd reduction(+ : sum, checksum)
+      for (std::size_t i = g0; i < g1; ++i) {
+        const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+        // kick: v(n+1)
+        const double a = h * on * inv_m[i];
+        const double ux = vx[i] + a * fx[i], uy = vy[i] + a * fy[i], uz = vz[i] + a * fz[i];
+        vx1[i] = ux; vy1[i] = uy; vz1[i] = uz;
+        sum += on * m[i] * (ux * ux + uy * uy + uz * uz);
+        // the next step's kick_drift: v(n+3/2), x(n+2)
+        const double an = hk * on * inv_m[i];
+        const double nx = ux + an * fx[i], ny = uy + an * fy[i], nz = uz + an * fz[i];
+        vx[i] = nx; vy[i] = ny; vz[i] = nz;
+        const double hi = hd * on;
+        x[i] += hi * nx;
+        y[i] += hi * ny;
+        z[i] += hi * nz;
+        checksum += x[i] + y[i] + z[i];
+      }
+      grain_ke[g0 / ThreadSplit::kGrain] = sum;
+    }
+    // Rotation (21 arrays):
+#pragma omp simd reduction(+ : checksum)
+    for (std::size_t i = part.first; i < part.last; ++i) {
+      const double on = static_cast<double>(mobile[i]);
+      // kick: L(n+1), omega(n+1)
+      const double hh = h * on;
+      const Quat q{qw[i], qx[i], qy[i], qz[i]};
+      const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
+      double Lx = lx[i] + hh * tb.x, Ly = ly[i] + hh * tb.y, Lz = lz[i] + hh * tb.z;
+      const Vec3 dw = rotate(q, {hh * iix[i] * tb.x, hh * iiy[i] * tb.y, hh * iiz[i] * tb.z});
+      wx1[i] = wx[i] + dw.x;
+      wy1[i] = wy[i] + dw.y;
+      wz1[i] = wz[i] + dw.z;
+      // the next step's kick_drift: L(n+3/2), q(n+2), and the world angular velocity there
+      const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
+      const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
+      const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
+      const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
+      const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
+      const double hkr = hk * on;
+      Lx = Lx + hkr * tbx; Ly = Ly + hkr * tby; Lz = Lz + hkr * tbz;
+      const double hi = hd * on;
+      checksum += Lx + Ly + Lz;
+      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
+      rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+      qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
+      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+      const Vec3 om = world_angular_velocity({qw_, qx_, qy_, qz_}, {Lx, Ly, Lz}, {iix[i], iiy[i], iiz[i]});
+      const bool f = fixed[i] != 0;
+      wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
+    }
+  }
+  splits_.kick.rebalance();
+  double ke = grain_sum(grain_ke, grains);
+  // The bodies' second half kick, their particles' v(n+1) and omega(n+1) (as kick() sets them);
+  // their next half kick and drift wait for the next step (kick_drift_bodies).
+  for (auto& b : bodies) {
+    b.velocity += b.force * (h / b.mass);
+    b.angular_momentum += rotate(b.orientation.conj(), b.torque) * h;
+    ke += 2.0 * b.kinetic_translational();
+    const Vec3 W = b.angular_velocity_world(), V = b.velocity, c = b.position;
+    const std::size_t first = b.first, last = b.first + b.count;  // (locals: the loop vectorises)
+#pragma omp parallel for simd schedule(static)
+    for (std::size_t i = first; i < last; ++i) {
+      const Vec3 v = V + cross(W, Vec3{x[i], y[i], z[i]} - c);
+      vx1[i] = v.x; vy1[i] = v.y; vz1[i] = v.z;
+      wx1[i] = W.x; wy1[i] = W.y; wz1[i] = W.z;
+    }
+  }
+  translational_kinetic_ = 0.5 * ke;
+  pending_checksum_ = checksum;
+}
+
 // The first half kick and the drift, fused in one pass over the particles for translation and
 // one for rotation (velocity Verlet's v(n+1/2) = v(n) + hk F/m, then x(n+1) = x(n) + hd v(n+1/2);
 // L(n+1/2) = L(n) + hk R^T tau, then the free-rotor update of q with L(n+1/2)). Branch-free so
@@ -589,6 +733,10 @@ void Simulation::kick_drift(double hk, double hd) {
     }
   }
   splits_.kick_drift.rebalance();
+  kick_drift_bodies(hk, hd, checksum);
+}
+
+void Simulation::kick_drift_bodies(double hk, double hd, double checksum) {
   for (auto& b : bodies) {
     b.velocity += b.force * (hk / b.mass);
     b.angular_momentum += rotate(b.orientation.conj(), b.torque) * hk;
@@ -655,11 +803,15 @@ void Simulation::rebuild_neighbors() {
 }
 
 void Simulation::after_restore() {
+  drift_pending_ = false;
+  rotational_omega2_max_ = largest_rotational_omega2();
   std::fill(scratch.eos_current.begin(), scratch.eos_current.end(), 0);
   rebuild_neighbors();
 }
 
 void Simulation::recompute() {
+  if (drift_pending_) throw std::logic_error("recompute: the last step already did the next one's drift (StepEnd::continues)");
+  rotational_omega2_max_ = largest_rotational_omega2();
   std::fill(scratch.eos_current.begin(), scratch.eos_current.end(), 0);  // the state may have been changed from outside
   rebuild_neighbors();
   update_angular_velocities(particles, scratch);
@@ -669,10 +821,17 @@ void Simulation::recompute() {
 
 // ---------------------------------------------------------------------------------------------
 // The time step (ARCHITECTURE.md "One time step").
-void Simulation::step() {
+void Simulation::step(StepEnd end) {
   const double dt = c_.dt;
   PhaseClock clock(times_);
-  kick_drift(0.5 * dt, dt);       // v(n+1/2), L(n+1/2); x(n+1), q(n+1); shape matrices; rigid bodies carry their particles
+  if (drift_pending_) {
+    // (the free particles' first half kick and drift were done with the last step's second half
+    // kick: kick_into_next)
+    drift_pending_ = false;
+    kick_drift_bodies(0.5 * dt, dt, pending_checksum_);
+  } else {
+    kick_drift(0.5 * dt, dt);     // v(n+1/2), L(n+1/2); x(n+1), q(n+1); shape matrices; rigid bodies carry their particles
+  }
   clock.lap(PhaseTimes::kick_drift_shape);
   update_damage();                // criteria from the last strains, eq 4.41-4.43, 4.55
   clock.lap(PhaseTimes::damage);
@@ -685,6 +844,20 @@ void Simulation::step() {
   compute_overlaps(particles, neighbors, params.contact, scratch, &materials);  // volumes; dU = -P dV, P = EOS
   clock.lap(PhaseTimes::overlaps_pressures);
   compute_forces(&clock);         // bars, contact, rigid-body sums
+  // The next step's dt first where this step ends with its first half kick and drift (the same
+  // largest omega^2 as kick() finds; a dt that collapsed is left to the plain path's check).
+  const double estimate = end == StepEnd::continues && c_.fixed_dt <= 0 ? step_from_omega2(largest_omega2()) : 0.0;
+  if (end == StepEnd::continues && (c_.fixed_dt > 0 || (estimate > 0 && std::isfinite(estimate)))) {
+    const double next = c_.fixed_dt > 0 ? c_.dt : std::min(estimate, c_.dt * params.max_dt_growth);
+    kick_into_next(0.5 * dt, 0.5 * next, next);  // v(n+1) aside; v(n+3/2), L(n+3/2); x(n+2), q(n+2)
+    drift_pending_ = true;
+    clock.lap(PhaseTimes::kick_time_step);
+    deposit_heat(&clock);         // friction heat from v(n+1); all heat into the particles
+    c_.time += dt;
+    ++c_.steps;
+    c_.dt = next;
+    return;
+  }
   const double omega2 = kick(0.5 * dt);  // v(n+1), and the largest omega^2 for the next step
   clock.lap(PhaseTimes::kick_time_step);
   deposit_heat(&clock);           // friction heat from v(n+1); all heat into the particles

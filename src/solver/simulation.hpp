@@ -101,8 +101,18 @@ class Simulation {
   // Recompute volumes, pressures and forces at the current configuration without advancing
   // (neighbour list rebuilt). Used by tests and after external changes to the state.
   void recompute();
-  // Advance one time step of size dt().
-  void step();
+  // Advance one time step of size dt(). With StepEnd::continues the caller promises that the next
+  // call is step() again, with nothing read or changed in between but time(), dt(), steps(), the
+  // bodies and the per-step signals (state_finite, translational_kinetic, the projectile's
+  // velocity and depth): the step then ends with the next step's first half kick and drift done in
+  // the same pass over the particles as its own second half kick (one pass in place of two), and
+  // the particles hold x(n+2), v(n+3/2), q(n+2), L(n+3/2) until that next step. The numbers are
+  // the same to the bit as without it (Impact.StepsThatContinueGiveTheSameNumbersAsStepsThatEnd).
+  enum class StepEnd { observed, continues };
+  void step(StepEnd end = StepEnd::observed);
+  // True between a step that ended with StepEnd::continues and the next step: the particles are
+  // then not at time().
+  bool drift_pending() const { return drift_pending_; }
   double time() const { return c_.time; }
   double dt() const { return c_.dt; }
   long steps() const { return c_.steps; }
@@ -150,7 +160,19 @@ class Simulation {
   // omega^2 (stable_dt) over the particles it kicks.
   double kick(double h);
   double step_from_omega2(double wmax2) const;
+  // The largest omega^2 of the particles kick() kicks, as kick() finds it (for the next dt before
+  // the fused pass): the translational part from this step's stiffness, the rotational part from
+  // the particles' constants (rotational_omega2_max_).
+  double largest_omega2() const;
+  double largest_rotational_omega2() const;
+  // The second half kick (h) fused with the next step's first half kick (hk) and drift (hd):
+  // v(n+1) and omega(n+1) into scratch.v*_end, w*_end, then as kick_drift(hk, hd) on the free
+  // particles; the bodies get their second half kick only (the next step's kick_drift_bodies).
+  void kick_into_next(double h, double hk, double hd);
   void kick_drift(double hk, double hd);
+  // The rigid bodies' half kick and drift, their particles placed (sync_bodies); state_finite_ from
+  // the particles' checksum plus the bodies'.
+  void kick_drift_bodies(double hk, double hd, double checksum);
   void sync_bodies();
   double stable_dt() const;
   template <class Self>
@@ -173,6 +195,12 @@ class Simulation {
   } splits_;
   std::vector<double> grain_partial_;  // 3 per grain (ThreadSplit::kGrain particles)
   bool state_finite_ = true;
+  bool drift_pending_ = false;   // step(StepEnd::continues) did the next step's drift
+  double pending_checksum_ = 0;  // the free particles' checksum of that drift
+  // The largest rotational omega^2 of the free particles: from their bars' undamaged rotational
+  // stiffness and inverse moments, constants of the particles (set at initialize, recompute and
+  // after_restore, as the contact types are).
+  double rotational_omega2_max_ = 0;
   double translational_kinetic_ = 0;  // integrated by the particle loops (not fixed, not in a body)
   Vec3 direction_{0, 0, -1};
   double domain_limit_ = 1e3;
