@@ -2,6 +2,9 @@
 // tests/read_vtk_series.py) and by weft's reader, and compared with the simulation that wrote them.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -182,6 +185,15 @@ TEST(Vtk, OwnReaderRoundTrip) {
     EXPECT_EQ(back.point_data[k].type, written.point_data[k].type);
     EXPECT_EQ(back.point_data[k].components, written.point_data[k].components);
     EXPECT_EQ(back.point_data[k].bytes, written.point_data[k].bytes) << written.point_data[k].name;
+  }
+  // the snapshot is written straight to its file (write_vtu), with the bytes vtu_string forms
+  {
+    std::ifstream in(dir + "/" + e.particles, std::ios::binary);
+    const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(file, vtu_string(written));
+    std::ifstream bin(dir + "/" + e.bars, std::ios::binary);
+    const std::string bar_file((std::istreambuf_iterator<char>(bin)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(bar_file, vtu_string(bar_grid(sim)));
   }
   const VtuData bars = read_vtu(dir + "/" + e.bars);
   EXPECT_EQ(bars.num_cells(), sim.bonds.bars());

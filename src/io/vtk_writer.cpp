@@ -36,28 +36,11 @@ std::size_t type_size(const std::string& t) {
   throw InputError("unsupported VTK data type '" + t + "'");
 }
 
-// Appended raw data: each block is a UInt64 byte count followed by the bytes; a DataArray's
-// offset is where its block starts, counted from the character after the '_'.
-struct Appended {
-  std::string data;
-  std::string add(const std::string& bytes) {
-    const std::string at = std::to_string(data.size());
-    const std::uint64_t n = bytes.size();
-    data.append(reinterpret_cast<const char*>(&n), sizeof n);
-    data += bytes;
-    return at;
-  }
-};
-
 template <class T>
 std::string raw(const std::vector<T>& v) {
   return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
-void data_array(std::string& xml, Appended& app, const VtuArray& a, const char* indent) {
-  xml += fmt::format("{}<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{}\"/>\n",
-                     indent, a.type, a.name, a.components, app.add(a.bytes));
-}
 
 }  // namespace
 
@@ -92,30 +75,68 @@ template VtuArray make_vtu_array(const std::string&, int, const std::vector<doub
 template VtuArray make_vtu_array(const std::string&, int, const std::vector<std::int32_t>&);
 template VtuArray make_vtu_array(const std::string&, int, const std::vector<std::uint8_t>&);
 
-std::string vtu_string(const VtuData& d) {
-  Appended app;
+namespace {
+// The file's bytes, in order, to put(const char*, std::size_t): the XML with each array's offset
+// into the appended data, then the appended blocks (a UInt64 byte count and the bytes each)
+// straight from the arrays, without gathering them into one string first.
+template <class Put>
+void emit_vtu(const VtuData& d, Put&& put) {
+  const VtuArray time = make_vtu_array("TimeValue", 1, std::vector<double>{d.time});
+  const VtuArray points = make_vtu_array("Points", 3, d.points);
+  const VtuArray connectivity = make_vtu_array("connectivity", 1, d.connectivity);
+  const VtuArray offsets = make_vtu_array("offsets", 1, d.offsets);
+  const VtuArray types = make_vtu_array("types", 1, d.types);
+  std::vector<const VtuArray*> blocks{&time};
+  for (const auto& a : d.point_data) blocks.push_back(&a);
+  for (const auto& a : d.cell_data) blocks.push_back(&a);
+  for (const VtuArray* a : {&points, &connectivity, &offsets, &types}) blocks.push_back(a);
+  std::vector<std::uint64_t> at;
+  std::uint64_t next = 0;
+  for (const VtuArray* a : blocks) {
+    at.push_back(next);
+    next += sizeof(std::uint64_t) + a->bytes.size();
+  }
+  std::size_t k = 0;
+  auto array = [&](std::string& xml, const VtuArray& a) {
+    xml += fmt::format("        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{}\"/>\n",
+                       a.type, a.name, a.components, at[k++]);
+  };
   std::string xml =
       "<?xml version=\"1.0\"?>\n"
       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
       "  <UnstructuredGrid>\n    <FieldData>\n";
   xml += fmt::format("      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"appended\" "
                      "offset=\"{}\"/>\n    </FieldData>\n",
-                     app.add(raw(std::vector<double>{d.time})));
+                     at[k++]);
   xml += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", d.num_points(), d.num_cells());
   xml += "      <PointData>\n";
-  for (const auto& a : d.point_data) data_array(xml, app, a, "        ");
+  for (const auto& a : d.point_data) array(xml, a);
   xml += "      </PointData>\n      <CellData>\n";
-  for (const auto& a : d.cell_data) data_array(xml, app, a, "        ");
+  for (const auto& a : d.cell_data) array(xml, a);
   xml += "      </CellData>\n      <Points>\n";
-  data_array(xml, app, make_vtu_array("Points", 3, d.points), "        ");
+  array(xml, points);
   xml += "      </Points>\n      <Cells>\n";
-  data_array(xml, app, make_vtu_array("connectivity", 1, d.connectivity), "        ");
-  data_array(xml, app, make_vtu_array("offsets", 1, d.offsets), "        ");
-  data_array(xml, app, make_vtu_array("types", 1, d.types), "        ");
+  for (const VtuArray* a : {&connectivity, &offsets, &types}) array(xml, *a);
   xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _";
-  xml += app.data;
-  xml += "\n  </AppendedData>\n</VTKFile>\n";
-  return xml;
+  put(xml.data(), xml.size());
+  for (const VtuArray* a : blocks) {
+    const std::uint64_t n = a->bytes.size();
+    put(reinterpret_cast<const char*>(&n), sizeof n);
+    put(a->bytes.data(), a->bytes.size());
+  }
+  const std::string tail = "\n  </AppendedData>\n</VTKFile>\n";
+  put(tail.data(), tail.size());
+}
+}  // namespace
+
+std::string vtu_string(const VtuData& d) {
+  std::string out;
+  emit_vtu(d, [&](const char* p, std::size_t n) { out.append(p, n); });
+  return out;
+}
+
+void write_vtu(const std::string& path, const VtuData& d) {
+  write_file_atomic(path, [&](std::ostream& out) { emit_vtu(d, [&](const char* p, std::size_t n) { out.write(p, static_cast<std::streamsize>(n)); }); });
 }
 
 namespace {
@@ -269,8 +290,8 @@ VtuData bar_grid(const Simulation& sim) {
 
 SnapshotEntry write_snapshot(const Simulation& sim, const std::string& dir, int index) {
   SnapshotEntry e{sim.time(), fmt::format("particles_{:06d}.vtu", index), fmt::format("bars_{:06d}.vtu", index)};
-  write_file_atomic(dir + "/" + e.particles, vtu_string(particle_grid(sim)));
-  write_file_atomic(dir + "/" + e.bars, vtu_string(bar_grid(sim)));
+  write_vtu(dir + "/" + e.particles, particle_grid(sim));
+  write_vtu(dir + "/" + e.bars, bar_grid(sim));
   return e;
 }
 

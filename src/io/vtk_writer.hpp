@@ -45,6 +45,8 @@ template <class T>
 VtuArray make_vtu_array(const std::string& name, int components, const std::vector<T>& values);
 
 std::string vtu_string(const VtuData& d);
+// The same bytes, straight into the file (atomically: write_file_atomic), without the string.
+void write_vtu(const std::string& path, const VtuData& d);
 VtuData read_vtu(const std::string& path);  // files written by vtu_string; throws InputError
 
 // One snapshot: its time and the file names (relative to the snapshot folder).
