@@ -26,6 +26,29 @@ RunOptions quiet() {
   o.quiet = true;
   return o;
 }
+// Two simulations of one scenario are in the same state to the bit: positions, velocities,
+// orientations, momenta, energies, temperatures, damage, and the ledger's sums.
+void expect_same_state(const Simulation& one, const Simulation& other) {
+  const auto& a = one.particles;
+  const auto& b = other.particles;
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
+    ASSERT_EQ(a.vz[i], b.vz[i]) << "particle " << i;
+    ASSERT_EQ(a.qw[i], b.qw[i]) << "particle " << i;
+    ASSERT_EQ(a.lx[i], b.lx[i]) << "particle " << i;
+    ASSERT_EQ(a.internal_energy[i], b.internal_energy[i]) << "particle " << i;
+    ASSERT_EQ(a.temperature[i], b.temperature[i]) << "particle " << i;
+    ASSERT_EQ(a.damage[i], b.damage[i]) << "particle " << i;
+    ASSERT_EQ(a.failure_strain[i], b.failure_strain[i]) << "particle " << i;
+  }
+  const EnergyLedger ea = one.energy(), eb = other.energy();
+  EXPECT_EQ(ea.dissipated_damage, eb.dissipated_damage);
+  EXPECT_EQ(ea.dissipated_viscous, eb.dissipated_viscous);
+  EXPECT_EQ(ea.dissipated_friction, eb.dissipated_friction);
+  EXPECT_EQ(ea.target_kinetic, eb.target_kinetic);
+  EXPECT_EQ(ea.target_rotational, eb.target_rotational);
+}
 }  // namespace
 
 TEST(Impact, LowSpeedWithoutFailureConservesEnergy) {
@@ -109,25 +132,9 @@ TEST(Impact, StepsThatContinueGiveTheSameNumbersAsStepsThatEnd) {
   }
   EXPECT_FALSE(mixed.drift_pending());
   for (const Simulation* other : {&fused, &mixed}) {
-    const auto& a = plain.particles;
-    const auto& b = other->particles;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
-      ASSERT_EQ(a.vz[i], b.vz[i]) << "particle " << i;
-      ASSERT_EQ(a.qw[i], b.qw[i]) << "particle " << i;
-      ASSERT_EQ(a.lx[i], b.lx[i]) << "particle " << i;
-      ASSERT_EQ(a.internal_energy[i], b.internal_energy[i]) << "particle " << i;
-      ASSERT_EQ(a.temperature[i], b.temperature[i]) << "particle " << i;
-      ASSERT_EQ(a.damage[i], b.damage[i]) << "particle " << i;
-    }
+    expect_same_state(plain, *other);
     EXPECT_EQ(plain.time(), other->time());
     EXPECT_EQ(plain.bodies[0].velocity.z, other->bodies[0].velocity.z);
-    const EnergyLedger ea = plain.energy(), eb = other->energy();
-    EXPECT_EQ(ea.dissipated_damage, eb.dissipated_damage);
-    EXPECT_EQ(ea.dissipated_viscous, eb.dissipated_viscous);
-    EXPECT_EQ(ea.dissipated_friction, eb.dissipated_friction);
-    EXPECT_EQ(ea.target_kinetic, eb.target_kinetic);
-    EXPECT_EQ(ea.target_rotational, eb.target_rotational);
   }
   // the run did what the check needs: contact, friction heat and failure
   const EnergyLedger e = plain.energy();
@@ -178,24 +185,7 @@ TEST(Impact, HowTheLoopsAreCutAmongTheThreadsChangesNoResult) {
     ASSERT_EQ(first_heavy.translational_kinetic(), last_heavy.translational_kinetic()) << "step " << k;
     ASSERT_EQ(first_heavy.translational_kinetic(), moving.translational_kinetic()) << "step " << k;
   }
-  for (const Simulation* other : {&last_heavy, &moving}) {
-    const auto& a = first_heavy.particles;
-    const auto& b = other->particles;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
-      ASSERT_EQ(a.vz[i], b.vz[i]) << "particle " << i;
-      ASSERT_EQ(a.qw[i], b.qw[i]) << "particle " << i;
-      ASSERT_EQ(a.lx[i], b.lx[i]) << "particle " << i;
-      ASSERT_EQ(a.internal_energy[i], b.internal_energy[i]) << "particle " << i;
-      ASSERT_EQ(a.damage[i], b.damage[i]) << "particle " << i;
-      ASSERT_EQ(a.failure_strain[i], b.failure_strain[i]) << "particle " << i;
-    }
-    const EnergyLedger ea = first_heavy.energy(), eb = other->energy();
-    EXPECT_EQ(ea.dissipated_damage, eb.dissipated_damage);
-    EXPECT_EQ(ea.dissipated_viscous, eb.dissipated_viscous);
-    EXPECT_EQ(ea.dissipated_friction, eb.dissipated_friction);
-    EXPECT_EQ(ea.target_kinetic, eb.target_kinetic);
-  }
+  for (const Simulation* other : {&last_heavy, &moving}) expect_same_state(first_heavy, *other);
   // the run did what the check needs: contact, friction heat and failure
   const EnergyLedger e = first_heavy.energy();
   EXPECT_GT(e.dissipated_friction, 0);

@@ -55,6 +55,27 @@ template <int axis>
   const double inv = 1.0 / std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);
   qw *= inv; qx *= inv; qy *= inv; qz *= inv;
 }
+// One free particle's rotational half kick and turn (kick_drift's rotation, and the steps that
+// continue, kick_into_next): L += hk R^T tau in the body frame (tb = q^* t q written out:
+// t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)), then the free-rotor turn of q over hd with that
+// L, and the world angular velocity at the new q (0 for a fixed particle). Returns the kicked
+// L's sum, for the checksum of the state.
+[[gnu::always_inline]] inline double half_kick_and_turn(double& qw, double& qx, double& qy, double& qz, double& Lx,
+                                                        double& Ly, double& Lz, double tx, double ty, double tz,
+                                                        double iix, double iiy, double iiz, double hk, double hd,
+                                                        bool fixed, double& wx, double& wy, double& wz) {
+  const double w = qw, ux = -qx, uy = -qy, uz = -qz;
+  const double cx = uy * tz - uz * ty, cy = uz * tx - ux * tz, cz = ux * ty - uy * tx;
+  const double tbx = tx + 2.0 * (w * cx + uy * cz - uz * cy);
+  const double tby = ty + 2.0 * (w * cy + uz * cx - ux * cz);
+  const double tbz = tz + 2.0 * (w * cz + ux * cy - uy * cx);
+  Lx = Lx + hk * tbx; Ly = Ly + hk * tby; Lz = Lz + hk * tbz;
+  const double sum = Lx + Ly + Lz;
+  rotate_free_scalar(qw, qx, qy, qz, Lx, Ly, Lz, iix, iiy, iiz, hd);
+  const Vec3 om = world_angular_velocity({qw, qx, qy, qz}, {Lx, Ly, Lz}, {iix, iiy, iiz});
+  wx = fixed ? 0.0 : om.x; wy = fixed ? 0.0 : om.y; wz = fixed ? 0.0 : om.z;
+  return sum;
+}
 }  // namespace
 
 void rotate_free(Quat& q, Vec3& L, const Vec3& invI, double h) {
@@ -507,15 +528,23 @@ double Simulation::kick(double h) {
   splits_.kick.rebalance();
   ke = grain_sum(grain_ke, grains);
   const double wmax2 = std::max(wt2, wr2);
+  ke += kick_bodies(h, vx, vy, vz, wx, wy, wz);
+  translational_kinetic_ = 0.5 * ke;
+  return wmax2;
+}
+
+double Simulation::kick_bodies(double h, double* __restrict vx, double* __restrict vy, double* __restrict vz,
+                               double* __restrict wx, double* __restrict wy, double* __restrict wz) {
+  const double* __restrict x = particles.x.data(); const double* __restrict y = particles.y.data();
+  const double* __restrict z = particles.z.data();
+  double twice_ke = 0;
   for (auto& b : bodies) {
     b.velocity += b.force * (h / b.mass);
     b.angular_momentum += rotate(b.orientation.conj(), b.torque) * h;
-    ke += 2.0 * b.kinetic_translational();
+    twice_ke += 2.0 * b.kinetic_translational();
     // Its particles move with it: v(n+1) and omega(n+1) for the friction heat (sync_bodies sets
     // them again after the next drift).
     const Vec3 W = b.angular_velocity_world(), V = b.velocity, c = b.position;
-    const double* __restrict x = p.x.data(); const double* __restrict y = p.y.data();
-    const double* __restrict z = p.z.data();
     const std::size_t first = b.first, last = b.first + b.count;  // (locals: the loop vectorises)
 #pragma omp parallel for simd schedule(static)
     for (std::size_t i = first; i < last; ++i) {
@@ -524,8 +553,7 @@ double Simulation::kick(double h) {
       wx[i] = W.x; wy[i] = W.y; wz[i] = W.z;
     }
   }
-  translational_kinetic_ = 0.5 * ke;
-  return wmax2;
+  return twice_ke;
 }
 
 double Simulation::largest_omega2() const {
@@ -625,41 +653,19 @@ void Simulation::kick_into_next(double h, double hk, double hd) {
       wy1[i] = wy[i] + dw.y;
       wz1[i] = wz[i] + dw.z;
       // the next step's kick_drift: L(n+3/2), q(n+2), and the world angular velocity there
-      const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
-      const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-      const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
-      const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
-      const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
-      const double hkr = hk * on;
-      Lx = Lx + hkr * tbx; Ly = Ly + hkr * tby; Lz = Lz + hkr * tbz;
-      const double hi = hd * on;
-      checksum += Lx + Ly + Lz;
-      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
-      rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i], owx, owy, owz;
+      checksum += half_kick_and_turn(qw_, qx_, qy_, qz_, Lx, Ly, Lz, tx[i], ty[i], tz[i], iix[i], iiy[i], iiz[i],
+                                     hk * on, hd * on, fixed[i] != 0, owx, owy, owz);
       qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
       lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-      const Vec3 om = world_angular_velocity({qw_, qx_, qy_, qz_}, {Lx, Ly, Lz}, {iix[i], iiy[i], iiz[i]});
-      const bool f = fixed[i] != 0;
-      wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
+      wx[i] = owx; wy[i] = owy; wz[i] = owz;
     }
   }
   splits_.kick.rebalance();
   double ke = grain_sum(grain_ke, grains);
-  // The bodies' second half kick, their particles' v(n+1) and omega(n+1) (as kick() sets them);
-  // their next half kick and drift wait for the next step (kick_drift_bodies).
-  for (auto& b : bodies) {
-    b.velocity += b.force * (h / b.mass);
-    b.angular_momentum += rotate(b.orientation.conj(), b.torque) * h;
-    ke += 2.0 * b.kinetic_translational();
-    const Vec3 W = b.angular_velocity_world(), V = b.velocity, c = b.position;
-    const std::size_t first = b.first, last = b.first + b.count;  // (locals: the loop vectorises)
-#pragma omp parallel for simd schedule(static)
-    for (std::size_t i = first; i < last; ++i) {
-      const Vec3 v = V + cross(W, Vec3{x[i], y[i], z[i]} - c);
-      vx1[i] = v.x; vy1[i] = v.y; vz1[i] = v.z;
-      wx1[i] = W.x; wy1[i] = W.y; wz1[i] = W.z;
-    }
-  }
+  // The bodies' second half kick, their particles' v(n+1) and omega(n+1) aside (as kick() sets
+  // them); their next half kick and drift wait for the next step (kick_drift_bodies).
+  ke += kick_bodies(h, vx1, vy1, vz1, wx1, wy1, wz1);
   translational_kinetic_ = 0.5 * ke;
   pending_checksum_ = checksum;
 }
@@ -713,23 +719,12 @@ void Simulation::kick_drift(double hk, double hd) {
 #pragma omp simd reduction(+ : checksum)
     for (std::size_t i = i0; i < i1; ++i) {
       const double on = static_cast<double>(mobile[i]);
-      // world torque -> body frame: tb = q^* t q, i.e. t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)
-      const double w = qw[i], ux = -qx[i], uy = -qy[i], uz = -qz[i];
-      const double cx = uy * tz[i] - uz * ty[i], cy = uz * tx[i] - ux * tz[i], cz = ux * ty[i] - uy * tx[i];
-      const double tbx = tx[i] + 2.0 * (w * cx + uy * cz - uz * cy);
-      const double tby = ty[i] + 2.0 * (w * cy + uz * cx - ux * cz);
-      const double tbz = tz[i] + 2.0 * (w * cz + ux * cy - uy * cx);
-      const double hkr = hk * on;
-      double Lx = lx[i] + hkr * tbx, Ly = ly[i] + hkr * tby, Lz = lz[i] + hkr * tbz;
-      const double hi = hd * on;
-      checksum += Lx + Ly + Lz;
-      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i];
-      rotate_free_scalar(qw_, qx_, qy_, qz_, Lx, Ly, Lz, iix[i], iiy[i], iiz[i], hi);
+      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i], Lx = lx[i], Ly = ly[i], Lz = lz[i], owx, owy, owz;
+      checksum += half_kick_and_turn(qw_, qx_, qy_, qz_, Lx, Ly, Lz, tx[i], ty[i], tz[i], iix[i], iiy[i], iiz[i],
+                                     hk * on, hd * on, fixed[i] != 0, owx, owy, owz);
       qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
       lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-      const Vec3 om = world_angular_velocity({qw_, qx_, qy_, qz_}, {Lx, Ly, Lz}, {iix[i], iiy[i], iiz[i]});
-      const bool f = fixed[i] != 0;
-      wx[i] = f ? 0.0 : om.x; wy[i] = f ? 0.0 : om.y; wz[i] = f ? 0.0 : om.z;
+      wx[i] = owx; wy[i] = owy; wz[i] = owz;
     }
   }
   splits_.kick_drift.rebalance();

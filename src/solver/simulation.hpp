@@ -169,6 +169,9 @@ class Simulation {
   // v(n+1) and omega(n+1) into scratch.v*_end, w*_end, then as kick_drift(hk, hd) on the free
   // particles; the bodies get their second half kick only (the next step's kick_drift_bodies).
   void kick_into_next(double h, double hk, double hd);
+  // The rigid bodies' half kick (h), their particles' velocities and angular velocities into the
+  // given arrays; returns twice the bodies' translational kinetic energy.
+  double kick_bodies(double h, double* vx, double* vy, double* vz, double* wx, double* wy, double* wz);
   void kick_drift(double hk, double hd);
   // The rigid bodies' half kick and drift, their particles placed (sync_bodies); state_finite_ from
   // the particles' checksum plus the bodies'.
