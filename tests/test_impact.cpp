@@ -116,8 +116,9 @@ TEST(Impact, SkippedCompressionUpdatesChangeNothing) {
 // takes v(n+1) from the copies that pass made. Every value must be the one the two passes give:
 // runs of 400 steps through contact, heating and failure, one of plain steps, one continuing every
 // step and one continuing all but every seventh, end in the same state to the bit, with the same
-// kinetic energy after every step and the same sums in the ledger.
-TEST(Impact, StepsThatContinueGiveTheSameNumbersAsStepsThatEnd) {
+// kinetic energy after every step and the same sums in the ledger. (Not an Impact test, so that
+// the sanitizer build runs it too: scripts/test_sanitized.sh.)
+TEST(Integrator, StepsThatContinueGiveTheSameNumbersAsStepsThatEnd) {
   const Scenario s = small_patch(600, 30);
   Simulation plain(s), fused(s), mixed(s);
   for (int k = 0; k < 400; ++k) {

@@ -107,7 +107,7 @@ class Simulation {
   // velocity and depth): the step then ends with the next step's first half kick and drift done in
   // the same pass over the particles as its own second half kick (one pass in place of two), and
   // the particles hold x(n+2), v(n+3/2), q(n+2), L(n+3/2) until that next step. The numbers are
-  // the same to the bit as without it (Impact.StepsThatContinueGiveTheSameNumbersAsStepsThatEnd).
+  // the same to the bit as without it (Integrator.StepsThatContinueGiveTheSameNumbersAsStepsThatEnd).
   enum class StepEnd { observed, continues };
   void step(StepEnd end = StepEnd::observed);
   // True between a step that ended with StepEnd::continues and the next step: the particles are
