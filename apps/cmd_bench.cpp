@@ -35,8 +35,8 @@ json huge_pages_report() {
 }
 
 // `count` steps as a run takes the steps nothing reads after: each but the last ending with the
-// next one's first half kick and drift (Simulation::StepEnd::continues; fsp_1layer ends 370 of
-// its 8,125 steps observed, for its history rows and the end).
+// next one's first half kick and drift (Simulation::StepEnd::continues; fsp_1layer ends 196 of
+// its 7,951 steps observed, for its history rows and the end).
 void run_steps(Simulation& sim, int count) {
   for (int k = 0; k < count; ++k)
     sim.step(k + 1 < count ? Simulation::StepEnd::continues : Simulation::StepEnd::observed);
