@@ -55,6 +55,19 @@ template <int axis>
   const double inv = 1.0 / std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);
   qw *= inv; qx *= inv; qy *= inv; qz *= inv;
 }
+// One free particle's rotational second half kick (kick, and the steps that continue,
+// kick_into_next): L += h R^T tau in the body frame (tb = q^* t q); returns the change of the
+// world angular velocity that goes with it for the friction heat: R diag(1/I) (L + R^T tau h) =
+// omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)).
+[[gnu::always_inline]] inline Vec3 second_half_kick_rotation(const Quat& q, double tx, double ty, double tz, double iix,
+                                                             double iiy, double iiz, double h, double& Lx, double& Ly,
+                                                             double& Lz) {
+  const Vec3 tb = rotate(q.conj(), {tx, ty, tz});
+  Lx += h * tb.x;
+  Ly += h * tb.y;
+  Lz += h * tb.z;
+  return rotate(q, {h * iix * tb.x, h * iiy * tb.y, h * iiz * tb.z});
+}
 // One free particle's rotational half kick and turn (kick_drift's rotation, and the steps that
 // continue, kick_into_next): L += hk R^T tau in the body frame (tb = q^* t q written out:
 // t + 2w (u x t) + 2 u x (u x t) with u = -vec(q)), then the free-rotor turn of q over hd with that
@@ -510,16 +523,10 @@ double Simulation::kick(double h) {
     for (std::size_t i = part.first; i < part.last; ++i) {
       const double on = static_cast<double>(mobile[i]);
       wr2 = std::max(wr2, on * rotational_omega2(rstiff[i], iix[i], iiy[i], iiz[i]));
-      const double hh = h * on;
-      // world torque -> body frame: tb = q^* t q
-      const Quat q{qw[i], qx[i], qy[i], qz[i]};
-      const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
-      lx[i] += hh * tb.x;
-      ly[i] += hh * tb.y;
-      lz[i] += hh * tb.z;
-      // The angular velocity that goes with L(n+1) for the friction heat: R diag(1/I) (L + R^T tau h)
-      // = omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)).
-      const Vec3 dw = rotate(q, {hh * iix[i] * tb.x, hh * iiy[i] * tb.y, hh * iiz[i] * tb.z});
+      double Lx = lx[i], Ly = ly[i], Lz = lz[i];
+      const Vec3 dw = second_half_kick_rotation({qw[i], qx[i], qy[i], qz[i]}, tx[i], ty[i], tz[i], iix[i], iiy[i],
+                                                iiz[i], h * on, Lx, Ly, Lz);
+      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
       wx[i] += dw.x;
       wy[i] += dw.y;
       wz[i] += dw.z;
@@ -644,11 +651,9 @@ void Simulation::kick_into_next(double h, double hk, double hd) {
     for (std::size_t i = part.first; i < part.last; ++i) {
       const double on = static_cast<double>(mobile[i]);
       // kick: L(n+1), omega(n+1)
-      const double hh = h * on;
-      const Quat q{qw[i], qx[i], qy[i], qz[i]};
-      const Vec3 tb = rotate(q.conj(), {tx[i], ty[i], tz[i]});
-      double Lx = lx[i] + hh * tb.x, Ly = ly[i] + hh * tb.y, Lz = lz[i] + hh * tb.z;
-      const Vec3 dw = rotate(q, {hh * iix[i] * tb.x, hh * iiy[i] * tb.y, hh * iiz[i] * tb.z});
+      double Lx = lx[i], Ly = ly[i], Lz = lz[i];
+      const Vec3 dw = second_half_kick_rotation({qw[i], qx[i], qy[i], qz[i]}, tx[i], ty[i], tz[i], iix[i], iiy[i],
+                                                iiz[i], h * on, Lx, Ly, Lz);
       wx1[i] = wx[i] + dw.x;
       wy1[i] = wy[i] + dw.y;
       wz1[i] = wz[i] + dw.z;
