@@ -41,7 +41,6 @@ std::string raw(const std::vector<T>& v) {
   return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
-
 }  // namespace
 
 std::size_t VtuArray::tuples() const { return bytes.size() / (type_size(type) * components); }
