@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -282,6 +283,7 @@ void Simulation::initialize() {
   compute_forces();
   c_.dt = c_.fixed_dt > 0 ? c_.fixed_dt : stable_dt();
   rotational_omega2_max_ = largest_rotational_omega2();
+  set_grain_constants();
   initialized_ = true;
 }
 
@@ -499,37 +501,59 @@ double Simulation::kick(double h) {
   const std::size_t grains = grains_of(n);
   if (grain_partial_.size() < 3 * grains) grain_partial_.resize(3 * grains);  // (sized at initialize)
   double* __restrict grain_ke = grain_partial_.data();
+  if (grain_constants_.size() != grains) set_grain_constants();
+  const GrainConstants* like = grain_constants_.data();
 #pragma omp parallel reduction(max : wt2, wr2)
   {
     const SplitPart part(splits_.kick, n);
-    // Translation (10 arrays):
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      double sum = 0;
-#pragma omp simd reduction(+ : sum) reduction(max : wt2)
+    // Translation (10 arrays; 7 in a grain of like particles, GrainConstants, as kick_into_next):
+    const auto translation = [=]<bool kLike>(std::size_t g0, std::size_t g1, const GrainConstants& k)
+                                 __attribute__((always_inline)) {
+      double sum = 0, w2 = 0;
+#pragma omp simd reduction(+ : sum) reduction(max : w2)
       for (std::size_t i = g0; i < g1; ++i) {
-        const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-        wt2 = std::max(wt2, on * translational_omega2(stiff[i], inv_m[i]));
-        const double a = h * on * inv_m[i];
+        const double on = kLike ? 1.0 : static_cast<double>(mobile[i]);  // mobile is 0 or 1
+        const double im = kLike ? k.inv_mass : inv_m[i], mi = kLike ? k.mass : m[i];
+        w2 = std::max(w2, on * translational_omega2(stiff[i], im));
+        const double a = h * on * im;
         vx[i] += a * fx[i];
         vy[i] += a * fy[i];
         vz[i] += a * fz[i];
-        sum += on * m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+        sum += on * mi * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
       }
       grain_ke[g0 / ThreadSplit::kGrain] = sum;
+      return w2;
+    };
+    // Rotation (18 arrays; 14 in a grain of like particles):
+    const auto rotation = [=]<bool kLike>(std::size_t g0, std::size_t g1, const GrainConstants& k)
+                              __attribute__((always_inline)) {
+      double w2 = 0;
+#pragma omp simd reduction(max : w2)
+      for (std::size_t i = g0; i < g1; ++i) {
+        const double on = kLike ? 1.0 : static_cast<double>(mobile[i]);
+        const double ix = kLike ? k.inv_ix : iix[i], iy = kLike ? k.inv_iy : iiy[i], iz = kLike ? k.inv_iz : iiz[i];
+        w2 = std::max(w2, on * rotational_omega2(rstiff[i], ix, iy, iz));
+        double Lx = lx[i], Ly = ly[i], Lz = lz[i];
+        const Vec3 dw = second_half_kick_rotation({qw[i], qx[i], qy[i], qz[i]}, tx[i], ty[i], tz[i], ix, iy, iz, h * on,
+                                                  Lx, Ly, Lz);
+        lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+        wx[i] += dw.x;
+        wy[i] += dw.y;
+        wz[i] += dw.z;
+      }
+      return w2;
+    };
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
+      wt2 = std::max(wt2, k.uniform ? translation.template operator()<true>(g0, g1, k)
+                                    : translation.template operator()<false>(g0, g1, k));
     }
-    // Rotation (18 arrays):
-#pragma omp simd reduction(max : wr2)
-    for (std::size_t i = part.first; i < part.last; ++i) {
-      const double on = static_cast<double>(mobile[i]);
-      wr2 = std::max(wr2, on * rotational_omega2(rstiff[i], iix[i], iiy[i], iiz[i]));
-      double Lx = lx[i], Ly = ly[i], Lz = lz[i];
-      const Vec3 dw = second_half_kick_rotation({qw[i], qx[i], qy[i], qz[i]}, tx[i], ty[i], tz[i], iix[i], iiy[i],
-                                                iiz[i], h * on, Lx, Ly, Lz);
-      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-      wx[i] += dw.x;
-      wy[i] += dw.y;
-      wz[i] += dw.z;
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
+      wr2 = std::max(wr2, k.uniform ? rotation.template operator()<true>(g0, g1, k)
+                                    : rotation.template operator()<false>(g0, g1, k));
     }
   }
   splits_.kick.rebalance();
@@ -588,6 +612,22 @@ double Simulation::largest_rotational_omega2() const {
   return wr2;
 }
 
+void Simulation::set_grain_constants() {
+  const auto& p = particles;
+  const std::size_t n = mobile_end_, grains = grains_of(n);
+  grain_constants_.assign(grains, GrainConstants{});
+  // (the same bits, not only equal values: -0.0 and 0.0, or NaN payloads, are not alike)
+  const auto same = [](double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); };
+  for (std::size_t g = 0; g < grains; ++g) {
+    const std::size_t i0 = g * ThreadSplit::kGrain, i1 = std::min(n, i0 + ThreadSplit::kGrain);
+    GrainConstants k{p.inv_mass[i0], p.mass[i0], p.inv_ix[i0], p.inv_iy[i0], p.inv_iz[i0], true};
+    for (std::size_t i = i0; i < i1 && k.uniform; ++i)
+      k.uniform = mobile_[i] && !p.fixed[i] && same(p.inv_mass[i], k.inv_mass) && same(p.mass[i], k.mass) &&
+                  same(p.inv_ix[i], k.inv_ix) && same(p.inv_iy[i], k.inv_iy) && same(p.inv_iz[i], k.inv_iz);
+    grain_constants_[g] = k;
+  }
+}
+
 // kick(h), then kick_drift(hk, hd) of the next step, in one pass over the particles for
 // translation and one for rotation, each value computed as those two compute it (so the numbers
 // are the same to the bit); v(n+1) and omega(n+1) go to scratch.v*_end, w*_end for the friction
@@ -618,52 +658,73 @@ void Simulation::kick_into_next(double h, double hk, double hd) {
   const std::size_t grains = grains_of(n);
   if (grain_partial_.size() < 3 * grains) grain_partial_.resize(3 * grains);  // (sized at initialize)
   double* __restrict grain_ke = grain_partial_.data();
+  if (grain_constants_.size() != grains) set_grain_constants();
+  const GrainConstants* like = grain_constants_.data();
   double checksum = 0;
 #pragma omp parallel reduction(+ : checksum)
   {
     const SplitPart part(splits_.kick, n);
-    // Translation (15 arrays):
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      double sum = 0;
-#pragma omp simd reduction(+ : sum, checksum)
+    // Translation (15 arrays; 12 in a grain of like particles, GrainConstants):
+    const auto translation = [=]<bool kLike>(std::size_t g0, std::size_t g1, const GrainConstants& k)
+                                 __attribute__((always_inline)) {
+      double sum = 0, cs = 0;
+#pragma omp simd reduction(+ : sum, cs)
       for (std::size_t i = g0; i < g1; ++i) {
-        const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
+        const double on = kLike ? 1.0 : static_cast<double>(mobile[i]);  // mobile is 0 or 1
+        const double im = kLike ? k.inv_mass : inv_m[i], mi = kLike ? k.mass : m[i];
         // kick: v(n+1)
-        const double a = h * on * inv_m[i];
+        const double a = h * on * im;
         const double ux = vx[i] + a * fx[i], uy = vy[i] + a * fy[i], uz = vz[i] + a * fz[i];
         vx1[i] = ux; vy1[i] = uy; vz1[i] = uz;
-        sum += on * m[i] * (ux * ux + uy * uy + uz * uz);
+        sum += on * mi * (ux * ux + uy * uy + uz * uz);
         // the next step's kick_drift: v(n+3/2), x(n+2)
-        const double an = hk * on * inv_m[i];
+        const double an = hk * on * im;
         const double nx = ux + an * fx[i], ny = uy + an * fy[i], nz = uz + an * fz[i];
         vx[i] = nx; vy[i] = ny; vz[i] = nz;
         const double hi = hd * on;
         x[i] += hi * nx;
         y[i] += hi * ny;
         z[i] += hi * nz;
-        checksum += x[i] + y[i] + z[i];
+        cs += x[i] + y[i] + z[i];
       }
       grain_ke[g0 / ThreadSplit::kGrain] = sum;
+      return cs;
+    };
+    // Rotation (21 arrays; 16 in a grain of like particles):
+    const auto rotation = [=]<bool kLike>(std::size_t g0, std::size_t g1, const GrainConstants& k)
+                              __attribute__((always_inline)) {
+      double cs = 0;
+#pragma omp simd reduction(+ : cs)
+      for (std::size_t i = g0; i < g1; ++i) {
+        const double on = kLike ? 1.0 : static_cast<double>(mobile[i]);
+        const double ix = kLike ? k.inv_ix : iix[i], iy = kLike ? k.inv_iy : iiy[i], iz = kLike ? k.inv_iz : iiz[i];
+        // kick: L(n+1), omega(n+1)
+        double Lx = lx[i], Ly = ly[i], Lz = lz[i];
+        const Vec3 dw = second_half_kick_rotation({qw[i], qx[i], qy[i], qz[i]}, tx[i], ty[i], tz[i], ix, iy, iz, h * on,
+                                                  Lx, Ly, Lz);
+        wx1[i] = wx[i] + dw.x;
+        wy1[i] = wy[i] + dw.y;
+        wz1[i] = wz[i] + dw.z;
+        // the next step's kick_drift: L(n+3/2), q(n+2), and the world angular velocity there
+        double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i], owx, owy, owz;
+        cs += half_kick_and_turn(qw_, qx_, qy_, qz_, Lx, Ly, Lz, tx[i], ty[i], tz[i], ix, iy, iz, hk * on, hd * on,
+                                 kLike ? false : fixed[i] != 0, owx, owy, owz);
+        qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
+        lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+        wx[i] = owx; wy[i] = owy; wz[i] = owz;
+      }
+      return cs;
+    };
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
+      checksum += k.uniform ? translation.template operator()<true>(g0, g1, k)
+                            : translation.template operator()<false>(g0, g1, k);
     }
-    // Rotation (21 arrays):
-#pragma omp simd reduction(+ : checksum)
-    for (std::size_t i = part.first; i < part.last; ++i) {
-      const double on = static_cast<double>(mobile[i]);
-      // kick: L(n+1), omega(n+1)
-      double Lx = lx[i], Ly = ly[i], Lz = lz[i];
-      const Vec3 dw = second_half_kick_rotation({qw[i], qx[i], qy[i], qz[i]}, tx[i], ty[i], tz[i], iix[i], iiy[i],
-                                                iiz[i], h * on, Lx, Ly, Lz);
-      wx1[i] = wx[i] + dw.x;
-      wy1[i] = wy[i] + dw.y;
-      wz1[i] = wz[i] + dw.z;
-      // the next step's kick_drift: L(n+3/2), q(n+2), and the world angular velocity there
-      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i], owx, owy, owz;
-      checksum += half_kick_and_turn(qw_, qx_, qy_, qz_, Lx, Ly, Lz, tx[i], ty[i], tz[i], iix[i], iiy[i], iiz[i],
-                                     hk * on, hd * on, fixed[i] != 0, owx, owy, owz);
-      qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
-      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-      wx[i] = owx; wy[i] = owy; wz[i] = owz;
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
+      checksum += k.uniform ? rotation.template operator()<true>(g0, g1, k) : rotation.template operator()<false>(g0, g1, k);
     }
   }
   splits_.kick.rebalance();
@@ -701,35 +762,58 @@ void Simulation::kick_drift(double hk, double hd) {
   double checksum = 0;  // NaN or infinity anywhere in the new positions or momenta shows here
   // One range of particles per thread, cut by the threads' speeds (ThreadSplit), for both loops
   // (a thread goes from the one to the other without waiting).
+  if (grain_constants_.size() != grains_of(n)) set_grain_constants();
+  const GrainConstants* like = grain_constants_.data();
 #pragma omp parallel reduction(+ : checksum)
   {
     const SplitPart part(splits_.kick_drift, n);
-    const std::size_t i0 = part.first, i1 = part.last;
-    // Translation (11 arrays):
-#pragma omp simd reduction(+ : checksum)
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double on = static_cast<double>(mobile[i]);  // mobile is 0 or 1
-      const double a = hk * on * inv_m[i];
-      vx[i] += a * fx[i];
-      vy[i] += a * fy[i];
-      vz[i] += a * fz[i];
-      const double hi = hd * on;
-      x[i] += hi * vx[i];
-      y[i] += hi * vy[i];
-      z[i] += hi * vz[i];
-      checksum += x[i] + y[i] + z[i];
+    // Translation (11 arrays; 9 in a grain of like particles, GrainConstants, as kick_into_next):
+    const auto translation = [=]<bool kLike>(std::size_t g0, std::size_t g1, const GrainConstants& k)
+                                 __attribute__((always_inline)) {
+      double cs = 0;
+#pragma omp simd reduction(+ : cs)
+      for (std::size_t i = g0; i < g1; ++i) {
+        const double on = kLike ? 1.0 : static_cast<double>(mobile[i]);  // mobile is 0 or 1
+        const double a = hk * on * (kLike ? k.inv_mass : inv_m[i]);
+        vx[i] += a * fx[i];
+        vy[i] += a * fy[i];
+        vz[i] += a * fz[i];
+        const double hi = hd * on;
+        x[i] += hi * vx[i];
+        y[i] += hi * vy[i];
+        z[i] += hi * vz[i];
+        cs += x[i] + y[i] + z[i];
+      }
+      return cs;
+    };
+    // Rotation (17 arrays; 12 in a grain of like particles), and with the new orientation at
+    // hand, the world angular velocities (body particles get their body's in compute_forces):
+    const auto rotation = [=]<bool kLike>(std::size_t g0, std::size_t g1, const GrainConstants& k)
+                              __attribute__((always_inline)) {
+      double cs = 0;
+#pragma omp simd reduction(+ : cs)
+      for (std::size_t i = g0; i < g1; ++i) {
+        const double on = kLike ? 1.0 : static_cast<double>(mobile[i]);
+        const double ix = kLike ? k.inv_ix : iix[i], iy = kLike ? k.inv_iy : iiy[i], iz = kLike ? k.inv_iz : iiz[i];
+        double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i], Lx = lx[i], Ly = ly[i], Lz = lz[i], owx, owy, owz;
+        cs += half_kick_and_turn(qw_, qx_, qy_, qz_, Lx, Ly, Lz, tx[i], ty[i], tz[i], ix, iy, iz, hk * on, hd * on,
+                                 kLike ? false : fixed[i] != 0, owx, owy, owz);
+        qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
+        lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
+        wx[i] = owx; wy[i] = owy; wz[i] = owz;
+      }
+      return cs;
+    };
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
+      checksum += k.uniform ? translation.template operator()<true>(g0, g1, k)
+                            : translation.template operator()<false>(g0, g1, k);
     }
-    // Rotation (17 arrays), and with the new orientation at hand, the world angular velocities
-    // (body particles get their body's in compute_forces):
-#pragma omp simd reduction(+ : checksum)
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double on = static_cast<double>(mobile[i]);
-      double qw_ = qw[i], qx_ = qx[i], qy_ = qy[i], qz_ = qz[i], Lx = lx[i], Ly = ly[i], Lz = lz[i], owx, owy, owz;
-      checksum += half_kick_and_turn(qw_, qx_, qy_, qz_, Lx, Ly, Lz, tx[i], ty[i], tz[i], iix[i], iiy[i], iiz[i],
-                                     hk * on, hd * on, fixed[i] != 0, owx, owy, owz);
-      qw[i] = qw_; qx[i] = qx_; qy[i] = qy_; qz[i] = qz_;
-      lx[i] = Lx; ly[i] = Ly; lz[i] = Lz;
-      wx[i] = owx; wy[i] = owy; wz[i] = owz;
+    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
+      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
+      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
+      checksum += k.uniform ? rotation.template operator()<true>(g0, g1, k) : rotation.template operator()<false>(g0, g1, k);
     }
   }
   splits_.kick_drift.rebalance();
@@ -805,6 +889,7 @@ void Simulation::rebuild_neighbors() {
 void Simulation::after_restore() {
   drift_pending_ = false;
   rotational_omega2_max_ = largest_rotational_omega2();
+  set_grain_constants();
   std::fill(scratch.eos_current.begin(), scratch.eos_current.end(), 0);
   rebuild_neighbors();
 }
@@ -812,6 +897,7 @@ void Simulation::after_restore() {
 void Simulation::recompute() {
   if (drift_pending_) throw std::logic_error("recompute: the last step already did the next one's drift (StepEnd::continues)");
   rotational_omega2_max_ = largest_rotational_omega2();
+  set_grain_constants();
   std::fill(scratch.eos_current.begin(), scratch.eos_current.end(), 0);  // the state may have been changed from outside
   rebuild_neighbors();
   update_angular_velocities(particles, scratch);
