@@ -96,6 +96,23 @@ void rotate_free(Quat& q, Vec3& L, const Vec3& invI, double h) {
   rotate_free_scalar(q.w, q.x, q.y, q.z, L.x, L.y, L.z, invI.x, invI.y, invI.z, h);
 }
 
+namespace {
+// Runs body<true> over each grain of [first, last) whose particles are alike (GrainConstants),
+// body<false> over the others, in order, folding what each returns into acc.
+template <class Grain, class Body, class Fold>
+[[gnu::always_inline]] inline double over_grains(std::size_t first, std::size_t last, const Grain* like, double acc,
+                                                 const Body& body, Fold fold) {
+  for (std::size_t g0 = first; g0 < last; g0 += ThreadSplit::kGrain) {
+    const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, last);
+    const Grain& k = like[g0 / ThreadSplit::kGrain];
+    acc = fold(acc, k.uniform ? body.template operator()<true>(g0, g1, k) : body.template operator()<false>(g0, g1, k));
+  }
+  return acc;
+}
+constexpr auto fold_sum = [](double a, double b) { return a + b; };
+constexpr auto fold_max = [](double a, double b) { return std::max(a, b); };
+}  // namespace
+
 // omega^2 = 2 k / m of one particle, translational and rotational (Gershgorin bound for a particle
 // and its springs; the larger of the two), for the stable time step.
 inline double translational_omega2(double k, double inv_m) { return 2.0 * k * inv_m; }
@@ -543,18 +560,8 @@ double Simulation::kick(double h) {
       }
       return w2;
     };
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
-      wt2 = std::max(wt2, k.uniform ? translation.template operator()<true>(g0, g1, k)
-                                    : translation.template operator()<false>(g0, g1, k));
-    }
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
-      wr2 = std::max(wr2, k.uniform ? rotation.template operator()<true>(g0, g1, k)
-                                    : rotation.template operator()<false>(g0, g1, k));
-    }
+    wt2 = over_grains(part.first, part.last, like, wt2, translation, fold_max);
+    wr2 = over_grains(part.first, part.last, like, wr2, rotation, fold_max);
   }
   splits_.kick.rebalance();
   ke = grain_sum(grain_ke, grains);
@@ -715,17 +722,8 @@ void Simulation::kick_into_next(double h, double hk, double hd) {
       }
       return cs;
     };
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
-      checksum += k.uniform ? translation.template operator()<true>(g0, g1, k)
-                            : translation.template operator()<false>(g0, g1, k);
-    }
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
-      checksum += k.uniform ? rotation.template operator()<true>(g0, g1, k) : rotation.template operator()<false>(g0, g1, k);
-    }
+    checksum = over_grains(part.first, part.last, like, checksum, translation, fold_sum);
+    checksum = over_grains(part.first, part.last, like, checksum, rotation, fold_sum);
   }
   splits_.kick.rebalance();
   double ke = grain_sum(grain_ke, grains);
@@ -804,17 +802,8 @@ void Simulation::kick_drift(double hk, double hd) {
       }
       return cs;
     };
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
-      checksum += k.uniform ? translation.template operator()<true>(g0, g1, k)
-                            : translation.template operator()<false>(g0, g1, k);
-    }
-    for (std::size_t g0 = part.first; g0 < part.last; g0 += ThreadSplit::kGrain) {
-      const std::size_t g1 = std::min(g0 + ThreadSplit::kGrain, part.last);
-      const GrainConstants& k = like[g0 / ThreadSplit::kGrain];
-      checksum += k.uniform ? rotation.template operator()<true>(g0, g1, k) : rotation.template operator()<false>(g0, g1, k);
-    }
+    checksum = over_grains(part.first, part.last, like, checksum, translation, fold_sum);
+    checksum = over_grains(part.first, part.last, like, checksum, rotation, fold_sum);
   }
   splits_.kick_drift.rebalance();
   kick_drift_bodies(hk, hd, checksum);
