@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +13,7 @@
 #include <chrono>
 #include <omp.h>
 #include "core/cpu_affinity.hpp"
+#include "core/cpu_steal.hpp"
 #include "io/scenario.hpp"
 #include "solver/run.hpp"
 #include "solver/simulation.hpp"
@@ -42,9 +44,22 @@ void run_steps(Simulation& sim, int count) {
     sim.step(k + 1 < count ? Simulation::StepEnd::continues : Simulation::StepEnd::observed);
 }
 
+// The machine's CPU time over the timed steps that the host gave to others (steal) and that no
+// one used (idle), as fractions of all its CPUs' time (core/cpu_steal.hpp); null where unknown.
+json cpu_time_report(const std::optional<CpuShares>& shares) {
+  if (!shares) return {{"steal_fraction", nullptr}, {"idle_fraction", nullptr}};
+  return {{"steal_fraction", shares->steal}, {"idle_fraction", shares->idle}};
+}
+
+// " (the host took 21.3 % of the CPU time: steal)" where it took any, for the text reports.
+std::string steal_note(const std::optional<CpuShares>& shares) {
+  if (!shares || shares->steal < 0.005) return "";
+  return fmt::format(" (the host took {:.1f} % of the CPU time: steal)", 100.0 * shares->steal);
+}
+
 // What both benchmarks report of `steps` timed steps (wall seconds) on `threads` threads: the
-// rate, the neighbour list's statistics, the heap memory and the phases.
-json bench_report(const Simulation& sim, int steps, int threads, double wall) {
+// rate, the neighbour list's statistics, the heap memory, the machine's CPU time and the phases.
+json bench_report(const Simulation& sim, int steps, int threads, double wall, const std::optional<CpuShares>& cpu) {
   const double n = static_cast<double>(sim.particles.size());
   const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
                                            sim.bonds.bytes());
@@ -63,6 +78,7 @@ json bench_report(const Simulation& sim, int steps, int threads, double wall) {
           {"wide_rows", sim.neighbors.wide_rows()},
           {"bytes_per_particle", bytes / n},
           {"huge_pages", huge_pages_report()},
+          {"cpu_time", cpu_time_report(cpu)},
           {"thread_shares", thread_shares_report(sim)},
           {"phase_ns_per_particle_step", phase_profile(sim, steps)}};
 }
@@ -90,10 +106,12 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
   Simulation sim(s);
   run_steps(sim, 20);
   sim.reset_phase_times();
+  const auto ticks0 = read_cpu_ticks();
   const auto t0 = std::chrono::steady_clock::now();
   run_steps(sim, steps);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  json j = bench_report(sim, steps, nt, wall);
+  const auto cpu = cpu_shares(ticks0, read_cpu_ticks());
+  json j = bench_report(sim, steps, nt, wall, cpu);
   j["workload"] = fmt::format(
       "style706, {} layer(s), {}x{} cm clamped on two edges, fsp_22 (chisel FSP) at 300 m/s in contact, full physics",
       layers, size_cm, size_cm);
@@ -101,8 +119,8 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
     std::cout << j.dump(2) << "\n";
     return 0;
   }
-  fmt::print("bench: {} particles x {} steps on {} threads: {:.1f} ns per particle-step ({:.2f} s)\n",
-             sim.particles.size(), steps, nt, j["ns_per_particle_step"].get<double>(), wall);
+  fmt::print("bench: {} particles x {} steps on {} threads: {:.1f} ns per particle-step ({:.2f} s){}\n",
+             sim.particles.size(), steps, nt, j["ns_per_particle_step"].get<double>(), wall, steal_note(cpu));
   print_phases(j);
   return 0;
 }
@@ -114,8 +132,9 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
 int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int repeat, double skin_cm, double skin_steps,
                          bool as_json) {
   constexpr int warm_up = 5;
-  json runs = json::array();
+  json runs = json::array(), steals = json::array();
   json best;
+  std::optional<CpuShares> best_cpu;
   double best_ns = 0;
   for (int k = 0; k < repeat; ++k) {
     CheckpointedSimulation c = load_checkpoint(run_dir, threads);
@@ -126,19 +145,24 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
     const double t_start = sim.time();
     run_steps(sim, warm_up);
     sim.reset_phase_times();
+    const auto ticks0 = read_cpu_ticks();
     const auto t0 = std::chrono::steady_clock::now();
     run_steps(sim, steps);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto cpu = cpu_shares(ticks0, read_cpu_ticks());
     const double ns = wall * 1e9 / (static_cast<double>(sim.particles.size()) * steps);
     runs.push_back(ns);
+    steals.push_back(cpu ? json(cpu->steal) : json(nullptr));
     if (k == 0 || ns < best_ns) {
       best_ns = ns;
-      best = bench_report(sim, steps, c.threads, wall);
+      best_cpu = cpu;
+      best = bench_report(sim, steps, c.threads, wall, cpu);
       best["workload"] = fmt::format("checkpoint of {} ({}), steps from t = {:.4g} us", c.scenario.name, run_dir, t_start);
       best["start_time_us"] = t_start;
     }
   }
   best["repeats_ns_per_particle_step"] = runs;
+  best["repeats_steal_fraction"] = steals;
   if (as_json) {
     std::cout << best.dump(2) << "\n";
     return 0;
@@ -147,7 +171,7 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
              best["workload"].get<std::string>(), best["particles"].get<std::size_t>(), steps,
              best["threads"].get<int>(), best_ns, repeat);
   for (const auto& r : runs) fmt::print(" {:.1f}", r.get<double>());
-  fmt::print(")\n");
+  fmt::print("){}\n", steal_note(best_cpu));
   print_phases(best);
   return 0;
 }

@@ -13,6 +13,11 @@ void print_run_result(const nlohmann::json& summary, const std::string& out_dir)
   fmt::print("  {} particles, {} steps, {:.1f} s wall, {:.1f} ns per particle-step, energy error {:.3g}\n",
              summary["particles"].get<long>(), summary["steps"].get<long>(), summary["wall_seconds"].get<double>(),
              summary["ns_per_particle_step"].get<double>(), summary["energy_j"]["relative_error"].get<double>());
+  // (a timing taken while the host ran something else on these CPUs measures the host too)
+  if (summary.contains("cpu_steal_fraction") && summary["cpu_steal_fraction"].is_number() &&
+      summary["cpu_steal_fraction"].get<double>() >= 0.005)
+    fmt::print("  the host took {:.1f} % of the machine's CPU time over the run (steal)\n",
+               100.0 * summary["cpu_steal_fraction"].get<double>());
   fmt::print("  outputs in {}/\n", out_dir);
   if (outcome == "in_contact_at_end") {
     if (summary.contains("checkpoints"))

@@ -19,9 +19,21 @@ fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
+# The share of the machine's CPU time the hypervisor gave to others between two readings of
+# /proc/stat's "cpu" line (field 9: steal, over fields 2-9), as weft bench reports it.
+ticks() { head -1 /proc/stat 2>/dev/null || echo "cpu 0 0 0 0 0 0 0 0"; }
+steal_between() {
+  python3 -c 'import sys
+a, b = ([int(x) for x in s.split()[1:9]] for s in sys.argv[1:3])
+d = [y - x for x, y in zip(a, b)]
+print(f"{100 * d[7] / sum(d):.1f} %" if sum(d) > 0 else "unknown")' "$1" "$2"
+}
+
 # LAMMPS: the second run's loop time, "Loop time of T on P procs for N steps with M atoms".
+t0="$(ticks)"
 (cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$threads" lmp -in "$here/lammps_sheet.in" \
    -var steps "$steps" -log lammps.log > lammps.out 2>&1) || { tail -20 "$work/lammps.out"; exit 1; }
+t1="$(ticks)"
 line="$(grep 'Loop time of' "$work/lammps.log" | tail -1)"
 lmp_ns="$(echo "$line" | awk '{print $4 * 1e9 / ($9 * $12)}')"
 lmp_atoms="$(echo "$line" | awk '{print $12}')"
@@ -29,8 +41,9 @@ lmp_atoms="$(echo "$line" | awk '{print $12}')"
 weft_json="$("$weft" bench --threads "$threads" --steps "$steps" --json)"
 weft_ns="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["ns_per_particle_step"])')"
 weft_n="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["particles"])')"
+weft_steal="$(echo "$weft_json" | python3 -c 'import json,sys; s=json.load(sys.stdin)["cpu_time"]["steal_fraction"]; print("unknown" if s is None else f"{100*s:.1f} %")')"
 
 echo "LAMMPS ($(lmp -h | grep -m1 "^Large-scale" | sed "s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //")) on $threads MPI ranks: $line"
-printf 'lammps: %d atoms, %.1f ns per particle-step\n' "$lmp_atoms" "$lmp_ns"
-printf 'weft:   %d particles, %.1f ns per particle-step (%d threads)\n' "$weft_n" "$weft_ns" "$threads"
+printf 'lammps: %d atoms, %.1f ns per particle-step (steal over both of its runs: %s)\n' "$lmp_atoms" "$lmp_ns" "$(steal_between "$t0" "$t1")"
+printf 'weft:   %d particles, %.1f ns per particle-step (%d threads; steal over the timed steps: %s)\n' "$weft_n" "$weft_ns" "$threads" "$weft_steal"
 python3 -c "print(f'ratio weft / lammps: {$weft_ns / $lmp_ns:.2f}')"

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/cpu_affinity.hpp"
+#include "core/cpu_steal.hpp"
 #include "core/units.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output_files.hpp"
@@ -75,6 +76,7 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
 }
 
 nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, RunState& st, bool resumed) {
+  const auto ticks_at_start = read_cpu_ticks();  // the machine's CPU time, for the steal share
   const auto t_start = clock_type::now();
   const long steps_at_start = sim.steps();  // a resumed run: its phase times count this process only
   SnapshotSeries snapshots(opt.out_dir.empty() ? "" : opt.out_dir + "/" + snapshot_folder, s.output.snapshot_interval_us,
@@ -199,6 +201,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   snapshots.finish(sim);
 
   const double wall = wall_now();
+  const auto cpu = cpu_shares(ticks_at_start, read_cpu_ticks());
   const EnergyLedger e = sim.energy();
   const EnergyLedger& e0 = st.e0;
   const double E0 = st.E0;
@@ -242,6 +245,8 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["wall_seconds"] = wall;
   out["threads"] = st.threads;
   out["cpus"] = started_cpus();  // where its threads may run (cpu_affinity.hpp)
+  // what the host took of the machine's CPU time over this process's run (cpu_steal.hpp)
+  out["cpu_steal_fraction"] = cpu ? nlohmann::json(cpu->steal) : nlohmann::json(nullptr);
   out["thread_shares"] = thread_shares_report(sim);  // how the loops ended up cut (thread_split.hpp)
   out["ns_per_particle_step"] =
       sim.steps() > 0 ? wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
@@ -336,7 +341,8 @@ nlohmann::json thread_shares_report(const Simulation& sim) {
 bool is_timing_key(const std::string& key) {
   // neighbour-list builds count the list's history (a resumed run rebuilds it), not the physics
   return key == "wall_seconds" || key == "ns_per_particle_step" || key == "neighbor_list_builds" || key == "snapshots" ||
-         key == "checkpoints" || key == "phase_ns_per_particle_step" || key == "cpus" || key == "thread_shares";
+         key == "checkpoints" || key == "phase_ns_per_particle_step" || key == "cpus" || key == "thread_shares" ||
+         key == "cpu_steal_fraction";
 }
 
 nlohmann::json run_scenario(const Scenario& s, const RunOptions& opt) {

@@ -27,6 +27,13 @@ reps = b["repeats_ns_per_particle_step"]
 check(len(reps) == 2 and all(r > 0 for r in reps), "two timed repeats")
 check(b["ns_per_particle_step"] == min(reps), "the fastest repeat reported")
 check(sum(b["phase_ns_per_particle_step"].values()) > 0, "phase times")
+# the host's share of the CPU time: a fraction, or null where no tick of /proc/stat passed
+share = lambda v: v is None or 0.0 <= v <= 1.0
+steals = b["repeats_steal_fraction"]
+check(len(steals) == 2 and all(share(v) for v in steals), "the steal share of each repeat")
+check(share(b["cpu_time"]["steal_fraction"]) and share(b["cpu_time"]["idle_fraction"]), "the steal and idle shares")
+check(b["cpu_time"]["steal_fraction"] == steals[reps.index(min(reps))], "the fastest repeat's steal share")
+check("cpu_steal_fraction" in run and share(run["cpu_steal_fraction"]), "the run's steal share")
 check(b["huge_pages"]["requested"] and not small["huge_pages"]["requested"], "huge pages asked for unless WEFT_HUGE_PAGES=0")
 for key in ("residual_velocity_m_s", "end_time_us", "steps", "failed_particles"):
     check(run[key] == small_run[key], "the same run on small pages: " + key)

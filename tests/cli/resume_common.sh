@@ -29,7 +29,7 @@ python3 - "$@" <<'PY'
 import json, sys
 ref, run, what = sys.argv[1:4]
 a, b = (json.load(open(d + "/summary.json")) for d in (ref, run))
-timing = {"wall_seconds", "ns_per_particle_step", "neighbor_list_builds", "snapshots", "checkpoints", "phase_ns_per_particle_step", "cpus", "thread_shares", "steps_continued"}
+timing = {"wall_seconds", "ns_per_particle_step", "neighbor_list_builds", "snapshots", "checkpoints", "phase_ns_per_particle_step", "cpus", "thread_shares", "steps_continued", "cpu_steal_fraction"}
 diff = [k for k in a if k not in timing and a[k] != b.get(k)]
 if diff:
     print("FAIL: summaries differ in", diff, [(a[k], b.get(k)) for k in diff]); sys.exit(1)
