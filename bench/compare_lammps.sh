@@ -4,12 +4,17 @@
 # projectile, on 2 MPI ranks) on this machine, one after the other, and prints both in ns per
 # particle-step and their ratio. Installs LAMMPS from Debian if it is missing (never run by CI).
 # weft runs under the caller's OpenMP wait policy (bench/scaling.sh says why).
-#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300]
+#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1]
+# With ROUNDS > 1 both run that many times, alternating, and the median ratio and the range are
+# printed last: on a shared VM one pair can be off by a factor of two within minutes
+# (docs/performance.md, "A slow day").
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(dirname "$here")"
 threads="${1:-2}"
 steps="${2:-300}"
+rounds="${3:-1}"
+[[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "ROUNDS must be a positive whole number, not $rounds" >&2; exit 2; }
 weft="${WEFT:-$root/build/weft}"
 if ! command -v lmp > /dev/null; then
   echo "installing LAMMPS and Open MPI from Debian" >&2
@@ -29,21 +34,31 @@ d = [y - x for x, y in zip(a, b)]
 print(f"{100 * d[7] / sum(d):.1f} %" if sum(d) > 0 else "unknown")' "$1" "$2"
 }
 
-# LAMMPS: the second run's loop time, "Loop time of T on P procs for N steps with M atoms".
-t0="$(ticks)"
-(cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$threads" lmp -in "$here/lammps_sheet.in" \
-   -var steps "$steps" -log lammps.log > lammps.out 2>&1) || { tail -20 "$work/lammps.out"; exit 1; }
-t1="$(ticks)"
-line="$(grep 'Loop time of' "$work/lammps.log" | tail -1)"
-lmp_ns="$(echo "$line" | awk '{print $4 * 1e9 / ($9 * $12)}')"
-lmp_atoms="$(echo "$line" | awk '{print $12}')"
+ratios=""
+for round in $(seq 1 "$rounds"); do
+  # LAMMPS: the second run's loop time, "Loop time of T on P procs for N steps with M atoms".
+  t0="$(ticks)"
+  (cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$threads" lmp -in "$here/lammps_sheet.in" \
+     -var steps "$steps" -log lammps.log > lammps.out 2>&1) || { tail -20 "$work/lammps.out"; exit 1; }
+  t1="$(ticks)"
+  line="$(grep 'Loop time of' "$work/lammps.log" | tail -1)"
+  lmp_ns="$(echo "$line" | awk '{print $4 * 1e9 / ($9 * $12)}')"
+  lmp_atoms="$(echo "$line" | awk '{print $12}')"
 
-weft_json="$("$weft" bench --threads "$threads" --steps "$steps" --json)"
-weft_ns="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["ns_per_particle_step"])')"
-weft_n="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["particles"])')"
-weft_steal="$(echo "$weft_json" | python3 -c 'import json,sys; s=json.load(sys.stdin)["cpu_time"]["steal_fraction"]; print("unknown" if s is None else f"{100*s:.1f} %")')"
+  weft_json="$("$weft" bench --threads "$threads" --steps "$steps" --json)"
+  weft_ns="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["ns_per_particle_step"])')"
+  weft_n="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["particles"])')"
+  weft_steal="$(echo "$weft_json" | python3 -c 'import json,sys; s=json.load(sys.stdin)["cpu_time"]["steal_fraction"]; print("unknown" if s is None else f"{100*s:.1f} %")')"
 
-echo "LAMMPS ($(lmp -h | grep -m1 "^Large-scale" | sed "s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //")) on $threads MPI ranks: $line"
-printf 'lammps: %d atoms, %.1f ns per particle-step (steal over both of its runs: %s)\n' "$lmp_atoms" "$lmp_ns" "$(steal_between "$t0" "$t1")"
-printf 'weft:   %d particles, %.1f ns per particle-step (%d threads; steal over the timed steps: %s)\n' "$weft_n" "$weft_ns" "$threads" "$weft_steal"
-python3 -c "print(f'ratio weft / lammps: {$weft_ns / $lmp_ns:.2f}')"
+  echo "LAMMPS ($(lmp -h | grep -m1 "^Large-scale" | sed "s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //")) on $threads MPI ranks: $line"
+  printf 'lammps: %d atoms, %.1f ns per particle-step (steal over both of its runs: %s)\n' "$lmp_atoms" "$lmp_ns" "$(steal_between "$t0" "$t1")"
+  printf 'weft:   %d particles, %.1f ns per particle-step (%d threads; steal over the timed steps: %s)\n' "$weft_n" "$weft_ns" "$threads" "$weft_steal"
+  python3 -c "print(f'ratio weft / lammps: {$weft_ns / $lmp_ns:.2f}')"
+  ratios="$ratios $(python3 -c "print($weft_ns / $lmp_ns)")"
+done
+if [ "$rounds" -gt 1 ]; then
+  python3 -c 'import statistics, sys
+r = [float(x) for x in sys.argv[1:]]
+print(f"ratio weft / lammps over {len(r)} rounds: median {statistics.median(r):.2f}, range {min(r):.2f}-{max(r):.2f}")' $ratios
+fi
+
