@@ -1,9 +1,10 @@
 #pragma once
 // How much of the machine's CPU time went elsewhere while weft ran: the hypervisor's "steal"
 // (time a virtual CPU was ready but the host ran something else), from the kernel's /proc/stat.
-// On a shared VM this swings a timing by several times (docs/performance.md, "Steal time"), so
-// `weft bench` and `weft run` report it next to their ns per particle-step: a timing taken with
-// a large steal fraction measures the host, not weft.
+// On a shared VM it swings a timing by up to twice (docs/performance.md, "A slow day, and the
+// host's steal"), so `weft bench` and `weft run` report it next to their ns per particle-step: a
+// timing taken with a large steal share measures the host, not weft (and one with none can still
+// be slowed by the host in ways a guest cannot see).
 #include <optional>
 #include <string_view>
 
