@@ -53,7 +53,7 @@ json cpu_time_report(const std::optional<CpuShares>& shares) {
 
 // " (the host took 21.3 % of the CPU time: steal)" where it took any, for the text reports.
 std::string steal_note(const std::optional<CpuShares>& shares) {
-  if (!shares || shares->steal < 0.005) return "";
+  if (!shares || shares->steal < kStealWorthNoting) return "";
   return fmt::format(" (the host took {:.1f} % of the CPU time: steal)", 100.0 * shares->steal);
 }
 

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "core/cpu_steal.hpp"
 
 namespace weft::cli {
 
@@ -15,7 +16,7 @@ void print_run_result(const nlohmann::json& summary, const std::string& out_dir)
              summary["ns_per_particle_step"].get<double>(), summary["energy_j"]["relative_error"].get<double>());
   // (a timing taken while the host ran something else on these CPUs measures the host too)
   if (summary.contains("cpu_steal_fraction") && summary["cpu_steal_fraction"].is_number() &&
-      summary["cpu_steal_fraction"].get<double>() >= 0.005)
+      summary["cpu_steal_fraction"].get<double>() >= kStealWorthNoting)
     fmt::print("  the host took {:.1f} % of the machine's CPU time over the run (steal)\n",
                100.0 * summary["cpu_steal_fraction"].get<double>());
   fmt::print("  outputs in {}/\n", out_dir);

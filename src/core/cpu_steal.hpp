@@ -1,10 +1,10 @@
 #pragma once
 // How much of the machine's CPU time went elsewhere while weft ran: the hypervisor's "steal"
 // (time a virtual CPU was ready but the host ran something else), from the kernel's /proc/stat.
-// On a shared VM it swings a timing by up to twice (docs/performance.md, "A slow day, and the
-// host's steal"), so `weft bench` and `weft run` report it next to their ns per particle-step: a
-// timing taken with a large steal share measures the host, not weft (and one with none can still
-// be slowed by the host in ways a guest cannot see).
+// On the shared VM it took up to 34 % of the CPU time during a timing (docs/performance.md, "A
+// slow day, and the host's steal"), so `weft bench` and `weft run` report it next to their ns per
+// particle-step: a timing taken with a large steal share measures the host, not weft (and one
+// with none can still be slowed by the host in ways a guest cannot see).
 #include <optional>
 #include <string_view>
 
@@ -32,5 +32,8 @@ struct CpuShares {
 // Nothing where either reading is missing or no tick passed between them (an interval shorter
 // than a tick, 10 ms on most kernels).
 std::optional<CpuShares> cpu_shares(const std::optional<CpuTicks>& before, const std::optional<CpuTicks>& after);
+
+// The steal share from which the text reports of `weft bench` and `weft run` mention it.
+inline constexpr double kStealWorthNoting = 0.005;
 
 }  // namespace weft
