@@ -55,6 +55,11 @@ file(GLOB WEFT_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(weft ${WEFT_APP_SOURCES})
 target_link_libraries(weft PRIVATE weft_core CLI11::CLI11)
 
+# What the machine gives two threads now (bench/machine_probe.cpp; bench/compare_lammps.sh prints it).
+find_package(Threads REQUIRED)
+add_executable(weft_machine_probe bench/machine_probe.cpp)
+target_link_libraries(weft_machine_probe PRIVATE OpenMP::OpenMP_CXX Threads::Threads)
+
 if(WEFT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -73,6 +78,7 @@ if(WEFT_BUILD_TESTS)
   add_test(NAME resume_extend COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/resume_extend.sh $<TARGET_FILE:weft>)
   add_test(NAME bench_checkpoint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/bench_checkpoint.sh $<TARGET_FILE:weft>)
   add_test(NAME thread_binding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/thread_binding.sh $<TARGET_FILE:weft>)
+  add_test(NAME machine_probe COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/machine_probe.sh $<TARGET_FILE:weft_machine_probe>)
 endif()
 
 if(WEFT_FUZZ)

@@ -7,7 +7,9 @@
 #   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1]
 # With ROUNDS > 1 both run that many times, alternating, and the median ratio and the range are
 # printed last: on a shared VM one pair can be off by a factor of two within minutes
-# (docs/performance.md, "A slow day").
+# (docs/performance.md, "A slow day"). First it prints what weft_machine_probe measures of the
+# machine (stream bandwidth, cache-resident passes on one and two threads, a cache line's round
+# trip between two CPUs), where that is built next to weft.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(dirname "$here")"
@@ -23,6 +25,9 @@ fi
 [ -x "$weft" ] || { echo "build weft first (bash scripts/setup.sh)" >&2; exit 2; }
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
+# What the machine gives two threads right now (bench/machine_probe.cpp), where it is built.
+probe="$(dirname "$weft")/weft_machine_probe"
+[ -x "$probe" ] && "$probe"
 
 # The share of the machine's CPU time the hypervisor gave to others between two readings of
 # /proc/stat's "cpu" line (field 9: steal, over fields 2-9), as weft bench reports it.
