@@ -58,7 +58,7 @@ target_link_libraries(weft PRIVATE weft_core CLI11::CLI11)
 # What the machine gives two threads now (bench/machine_probe.cpp; bench/compare_lammps.sh prints it).
 find_package(Threads REQUIRED)
 add_executable(weft_machine_probe bench/machine_probe.cpp)
-target_link_libraries(weft_machine_probe PRIVATE OpenMP::OpenMP_CXX Threads::Threads)
+target_link_libraries(weft_machine_probe PRIVATE weft_core Threads::Threads)  # (started_cpus)
 
 if(WEFT_BUILD_TESTS)
   enable_testing()

@@ -6,13 +6,14 @@
 //     cache) on one and on two threads;
 //   - cache_pass_ms_1, cache_pass_ms_2: two passes over one 24 MB array (the size of the benchmark
 //     patch's data) on one thread, and on two threads with the same cut in both passes, so
-//     each thread touches only its own half: where the two vCPUs share a last-level cache the two
-//     threads take about half the time of one;
+//     each thread touches only its own half (measured: 2.3-2.5 times faster on two threads with
+//     the vCPUs close together, 3.0-3.4 with them far apart, each with a cache of its own);
 //   - line_round_trip_ns: a cache line passed back and forth between the first two CPUs this
-//     process may run on (a thread pinned to each), the time of one round trip.
-// It takes about a second. Benchmarks, not tests: nothing here is checked against an answer.
+//     process was started on (started_cpus: with OMP_PROC_BIND set, libgomp has already bound this
+//     thread to one place), a thread pinned to each, the time of one round trip.
+// It takes about a second. A benchmark: its only checks are that the loops computed what they
+// should (a message on stderr otherwise).
 #include <pthread.h>
-#include <sched.h>
 
 #include <algorithm>
 #include <atomic>
@@ -23,6 +24,8 @@
 #include <vector>
 
 #include <omp.h>
+
+#include "core/cpu_affinity.hpp"
 
 namespace {
 
@@ -81,19 +84,17 @@ void pin_to(int cpu) {
   pthread_setaffinity_np(pthread_self(), sizeof set, &set);
 }
 
-// One round trip of a cache line between the first two CPUs of this process's mask, in ns
+// One round trip of a cache line between the first two CPUs this process was started on, in ns
 // (best of three runs of up to 200,000 round trips or 0.3 s each, whichever ends first, so a busy
 // machine does not hold it up); negative where there are fewer than two CPUs.
 double line_round_trip_ns() {
-  cpu_set_t mask;
-  CPU_ZERO(&mask);
-  if (sched_getaffinity(0, sizeof mask, &mask) != 0) return -1;
-  std::vector<int> cpus;
-  for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c)
-    if (CPU_ISSET(c, &mask)) cpus.push_back(c);
+  const std::vector<int> cpus = weft::started_cpus();
   if (cpus.size() < 2) return -1;
   constexpr long kStop = -1;
   double best = 1e30;
+  cpu_set_t saved;
+  pthread_getaffinity_np(pthread_self(), sizeof saved, &saved);
+  pin_to(cpus[0]);
   for (int r = 0; r < 3; ++r) {
     alignas(64) static std::atomic<long> flag;
     flag.store(0);
@@ -108,9 +109,6 @@ double line_round_trip_ns() {
         }
       }
     });
-    cpu_set_t saved;
-    pthread_getaffinity_np(pthread_self(), sizeof saved, &saved);
-    pin_to(cpus[0]);
     const auto t0 = std::chrono::steady_clock::now();
     long done = 0;
     for (long k = 0; k < 200000; ++k) {
@@ -122,9 +120,9 @@ double line_round_trip_ns() {
     const double t = seconds_since(t0);
     flag.store(kStop, std::memory_order_release);
     partner.join();
-    pthread_setaffinity_np(pthread_self(), sizeof saved, &saved);
     best = std::min(best, t / static_cast<double>(done) * 1e9);
   }
+  pthread_setaffinity_np(pthread_self(), sizeof saved, &saved);
   return best;
 }
 
