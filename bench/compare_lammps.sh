@@ -4,7 +4,10 @@
 # projectile, on 2 MPI ranks) on this machine, one after the other, and prints both in ns per
 # particle-step and their ratio. Installs LAMMPS from Debian if it is missing (never run by CI).
 # weft runs under the caller's OpenMP wait policy (bench/scaling.sh says why).
-#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1]
+#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1] [SIZE_CM=2.5]
+# SIZE_CM is the side of weft's patch (`weft bench --size-cm`): 2.5 is the documented workload
+# (26,957 particles, most of it in the processor's caches); 7.4 is the LAMMPS sheet's size
+# (165,557 particles against its 164,857 atoms, streaming from memory as the full case does).
 # With ROUNDS > 1 both run that many times, alternating, and the median ratio and the range are
 # printed last: on a shared VM one pair can be off by a factor of two within minutes
 # (docs/performance.md, "A slow day"). First it prints what weft_machine_probe measures of the
@@ -13,10 +16,18 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(dirname "$here")"
+[ "$#" -le 4 ] || { echo "at most four arguments: THREADS STEPS ROUNDS SIZE_CM" >&2; exit 2; }
 threads="${1:-2}"
 steps="${2:-300}"
 rounds="${3:-1}"
+size="${4:-2.5}"
+# (every argument checked before anything is installed or run)
+[[ "$threads" =~ ^[1-9][0-9]*$ ]] || { echo "THREADS must be a positive whole number, not $threads" >&2; exit 2; }
+[[ "$steps" =~ ^[1-9][0-9]*$ ]] && [ "$steps" -le 1000000 ] ||
+  { echo "STEPS must be a whole number from 1 to 1000000, not $steps" >&2; exit 2; }
 [[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "ROUNDS must be a positive whole number, not $rounds" >&2; exit 2; }
+[[ "$size" =~ ^[0-9]+([.][0-9]+)?$ ]] && python3 -c "import sys; sys.exit(not 1 <= float('$size') <= 30)" ||
+  { echo "SIZE_CM must be a number from 1 to 30 (cm), not $size" >&2; exit 2; }
 weft="${WEFT:-$root/build/weft}"
 if ! command -v lmp > /dev/null; then
   echo "installing LAMMPS and Open MPI from Debian" >&2
@@ -50,14 +61,14 @@ for round in $(seq 1 "$rounds"); do
   lmp_ns="$(echo "$line" | awk '{print $4 * 1e9 / ($9 * $12)}')"
   lmp_atoms="$(echo "$line" | awk '{print $12}')"
 
-  weft_json="$("$weft" bench --threads "$threads" --steps "$steps" --json)"
+  weft_json="$("$weft" bench --threads "$threads" --steps "$steps" --size-cm "$size" --json)"
   weft_ns="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["ns_per_particle_step"])')"
   weft_n="$(echo "$weft_json" | python3 -c 'import json,sys; print(json.load(sys.stdin)["particles"])')"
   weft_steal="$(echo "$weft_json" | python3 -c 'import json,sys; s=json.load(sys.stdin)["cpu_time"]["steal_fraction"]; print("unknown" if s is None else f"{100*s:.1f} %")')"
 
   echo "LAMMPS ($(lmp -h | grep -m1 "^Large-scale" | sed "s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //")) on $threads MPI ranks: $line"
   printf 'lammps: %d atoms, %.1f ns per particle-step (steal over both of its runs: %s)\n' "$lmp_atoms" "$lmp_ns" "$(steal_between "$t0" "$t1")"
-  printf 'weft:   %d particles, %.1f ns per particle-step (%d threads; steal over the timed steps: %s)\n' "$weft_n" "$weft_ns" "$threads" "$weft_steal"
+  printf 'weft:   %d particles (a %s cm patch), %.1f ns per particle-step (%d threads; steal over the timed steps: %s)\n' "$weft_n" "$size" "$weft_ns" "$threads" "$weft_steal"
   python3 -c "print(f'ratio weft / lammps: {$weft_ns / $lmp_ns:.2f}')"
   ratios="$ratios $(python3 -c "print($weft_ns / $lmp_ns)")"
 done
