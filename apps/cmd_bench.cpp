@@ -88,8 +88,8 @@ void print_phases(const json& report) {
   for (auto it = phases.begin(); it != phases.end(); ++it) fmt::print("  {:16s} {:8.1f} ns\n", it.key(), it.value().get<double>());
 }
 
-// The fixed benchmark workload (docs/performance.md): one layer of Style 706, 2.5 cm x 2.5 cm,
-// clamped on two edges, the FSP in contact from the first step at 300 m/s, 300 steps timed
+// The fixed benchmark workload (docs/performance.md): one layer of Style 706, 7.4 cm x 7.4 cm
+// (kBenchSizeCm), clamped on two edges, the FSP in contact from the first step at 300 m/s, 300 steps timed
 // after 20 warm-up steps, full physics (bars, rotation, contact, EOS, damage, viscosity).
 int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int layers, double size_cm, bool as_json) {
   Scenario s;
@@ -112,6 +112,8 @@ int cmd_bench(int threads, int steps, double skin_cm, double skin_steps, int lay
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto cpu = cpu_shares(ticks0, read_cpu_ticks());
   json j = bench_report(sim, steps, nt, wall, cpu);
+  j["size_cm"] = size_cm;
+  j["layers"] = layers;
   j["workload"] = fmt::format(
       "style706, {} layer(s), {}x{} cm clamped on two edges, fsp_22 (chisel FSP) at 300 m/s in contact, full physics",
       layers, size_cm, size_cm);
@@ -177,11 +179,17 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
 }
 }  // namespace
 
+// The side of the benchmark's patch: 7.4 cm gives 165,557 particles, the size of the LAMMPS peer
+// sheet (bench/lammps_sheet.in, 164,857 atoms) that issue 7 compares weft with, and of the full
+// FSP case (157,085); its arrays stream from memory as theirs do. Until session 25 the default was
+// 2.5 cm (26,957 particles), which stays in the processor's caches (docs/performance.md).
+constexpr double kBenchSizeCm = 7.4;
+
 Registered register_bench(CLI::App& app) {
   auto* c = app.add_subcommand("bench", "time the fixed benchmark workload");
   struct Opts {
     int threads = 0, steps = 300;
-    double skin = 0, skin_steps = -1, size = 2.5;
+    double skin = 0, skin_steps = -1, size = kBenchSizeCm;
     int layers = 1, repeat = 1;
     bool json = false;
     std::string checkpoint;
@@ -195,7 +203,7 @@ Registered register_bench(CLI::App& app) {
                 "the neighbour list's horizon in time steps (default: the scenario's; with --checkpoint, from its first build)")
       ->check(CLI::Range(0.0, 1000.0));
   c->add_option("--layers", o->layers, "fabric layers (default 1)")->check(CLI::Range(1, 64));
-  c->add_option("--size-cm", o->size, "side of the square patch (default 2.5)")->check(CLI::Range(1.0, 30.0));
+  c->add_option("--size-cm", o->size, fmt::format("side of the square patch in cm (default {})", kBenchSizeCm))->check(CLI::Range(1.0, 30.0));
   c->add_flag("--json", o->json, "JSON output");
   auto* ck = c->add_option("--checkpoint", o->checkpoint,
                            "instead of the fixed workload, time real steps from RUN_DIR/checkpoint.bin "

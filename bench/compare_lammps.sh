@@ -4,10 +4,11 @@
 # projectile, on 2 MPI ranks) on this machine, one after the other, and prints both in ns per
 # particle-step and their ratio. Installs LAMMPS from Debian if it is missing (never run by CI).
 # weft runs under the caller's OpenMP wait policy (bench/scaling.sh says why).
-#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1] [SIZE_CM=2.5]
-# SIZE_CM is the side of weft's patch (`weft bench --size-cm`): 2.5 is the documented workload
-# (26,957 particles, most of it in the processor's caches); 7.4 is the LAMMPS sheet's size
-# (165,557 particles against its 164,857 atoms, streaming from memory as the full case does).
+#   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1] [SIZE_CM=7.4]
+# SIZE_CM is the side of weft's patch (`weft bench --size-cm`). 7.4, the default and weft bench's,
+# is the LAMMPS sheet's size (165,557 particles against its 164,857 atoms, streaming from memory as
+# the full case does); 2.5 was the default until session 25 (26,957 particles, most of it in the
+# processor's caches, which flatters weft).
 # With ROUNDS > 1 both run that many times, alternating, and the median ratio and the range are
 # printed last: on a shared VM one pair can be off by a factor of two within minutes
 # (docs/performance.md, "A slow day"). First it prints what weft_machine_probe measures of the
@@ -20,7 +21,7 @@ root="$(dirname "$here")"
 threads="${1:-2}"
 steps="${2:-300}"
 rounds="${3:-1}"
-size="${4:-2.5}"
+size="${4:-7.4}"
 # (every argument checked before anything is installed or run)
 [[ "$threads" =~ ^[1-9][0-9]*$ ]] || { echo "THREADS must be a positive whole number, not $threads" >&2; exit 2; }
 [[ "$steps" =~ ^[1-9][0-9]*$ ]] && [ "$steps" -le 1000000 ] ||
