@@ -63,8 +63,11 @@ json bench_report(const Simulation& sim, int steps, int threads, double wall, co
   const double n = static_cast<double>(sim.particles.size());
   const double bytes = static_cast<double>(sim.particles.bytes() + sim.neighbors.bytes() + sim.scratch.bytes() +
                                            sim.bonds.bytes());
+  std::size_t body_particles = 0;  // (the projectile's, rigid: numbered after the fabric)
+  for (const RigidBody& b : sim.bodies) body_particles += b.count;
   return {{"ns_per_particle_step", wall * 1e9 / (n * steps)},
           {"particles", sim.particles.size()},
+          {"projectile_particles", body_particles},
           {"steps", steps},
           {"threads", threads},
           {"cpus", started_cpus()},

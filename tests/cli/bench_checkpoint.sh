@@ -20,6 +20,7 @@ def check(ok, what):
     if not ok:
         print("FAIL:", what, json.dumps(b, indent=1)); sys.exit(1)
 check(b["particles"] == run["particles"], "the run's particles")
+check(b["projectile_particles"] == run["projectile_particles"] > 0, "the projectile's particles, as the run counts them")
 # the last checkpoint of a 3 us run with one every 1 us: t = 3 (within a step)
 check(abs(b["start_time_us"] - 3.0) <= run["time_step_us"] * 1.01, "steps from the checkpoint's time")
 check(b["steps"] == 4 and b["threads"] == 1, "steps, and the checkpointed run's thread count")
