@@ -184,8 +184,8 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
 
 // The side of the benchmark's patch: 7.4 cm gives 165,557 particles, the size of the LAMMPS peer
 // sheet (bench/lammps_sheet.in, 164,857 atoms) that issue 7 compares weft with, and of the full
-// FSP case (157,085); its arrays stream from memory as theirs do. Until session 25 the default was
-// 2.5 cm (26,957 particles), which stays in the processor's caches (docs/performance.md).
+// FSP case (157,085). Until session 25 the default was 2.5 cm (26,957 particles, a third of them
+// the projectile's, which cost little per particle: docs/performance.md, session 25).
 constexpr double kBenchSizeCm = 7.4;
 
 Registered register_bench(CLI::App& app) {

@@ -6,9 +6,9 @@
 # weft runs under the caller's OpenMP wait policy (bench/scaling.sh says why).
 #   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1] [SIZE_CM=7.4]
 # SIZE_CM is the side of weft's patch (`weft bench --size-cm`). 7.4, the default and weft bench's,
-# is the LAMMPS sheet's size (165,557 particles against its 164,857 atoms, streaming from memory as
-# the full case does); 2.5 was the default until session 25 (26,957 particles, most of it in the
-# processor's caches, which flatters weft).
+# is the LAMMPS sheet's size (165,557 particles against its 164,857 atoms); 2.5 was the default
+# until session 25 (26,957 particles, a third of them the projectile's, which cost little: that
+# flatters weft, docs/performance.md).
 # With ROUNDS > 1 both run that many times, alternating, and the median ratio and the range are
 # printed last: on a shared VM one pair can be off by a factor of two within minutes
 # (docs/performance.md, "A slow day"). First it prints what weft_machine_probe measures of the
@@ -23,12 +23,11 @@ steps="${2:-300}"
 rounds="${3:-1}"
 size="${4:-7.4}"
 # (every argument checked before anything is installed or run)
-[[ "$threads" =~ ^[1-9][0-9]*$ ]] || { echo "THREADS must be a positive whole number, not $threads" >&2; exit 2; }
-[[ "$steps" =~ ^[1-9][0-9]*$ ]] && [ "$steps" -le 1000000 ] ||
-  { echo "STEPS must be a whole number from 1 to 1000000, not $steps" >&2; exit 2; }
-[[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "ROUNDS must be a positive whole number, not $rounds" >&2; exit 2; }
-[[ "$size" =~ ^[0-9]+([.][0-9]+)?$ ]] && python3 -c "import sys; sys.exit(not 1 <= float('$size') <= 30)" ||
-  { echo "SIZE_CM must be a number from 1 to 30 (cm), not $size" >&2; exit 2; }
+source "$here/check_args.sh"
+need_whole THREADS "$threads"
+need_whole STEPS "$steps" 1000000
+need_whole ROUNDS "$rounds"
+need_size_cm "$size"
 weft="${WEFT:-$root/build/weft}"
 if ! command -v lmp > /dev/null; then
   echo "installing LAMMPS and Open MPI from Debian" >&2

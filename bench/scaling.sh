@@ -9,8 +9,8 @@
 # region on this VM; on a loaded one, `OMP_WAIT_POLICY=passive` keeps spinning threads from losing
 # their cores (docs/performance.md).
 #   bash bench/scaling.sh [STEPS=300] [REPEAT=3] [SIZE_CM=weft bench's default, 7.4]
-# SIZE_CM is the side of the patch (`weft bench --size-cm`); the 4-layer row at 7.4 cm has about
-# 580,000 particles.
+# SIZE_CM is the side of the patch (`weft bench --size-cm`); the 4-layer row at 7.4 cm has
+# 637,445 particles.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 weft="${WEFT:-$root/build/weft}"
@@ -19,12 +19,12 @@ steps="${1:-300}"
 repeat="${2:-3}"
 size="${3:-}"
 [ "$#" -le 3 ] || { echo "at most three arguments: STEPS REPEAT SIZE_CM" >&2; exit 2; }
-[[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "STEPS must be a positive whole number, not $steps" >&2; exit 2; }
-[[ "$repeat" =~ ^[1-9][0-9]*$ ]] || { echo "REPEAT must be a positive whole number, not $repeat" >&2; exit 2; }
+source "$root/bench/check_args.sh"
+need_whole STEPS "$steps"
+need_whole REPEAT "$repeat"
 size_arg=()
 if [ -n "$size" ]; then
-  [[ "$size" =~ ^[0-9]+([.][0-9]+)?$ ]] && python3 -c "import sys; sys.exit(not 1 <= float('$size') <= 30)" ||
-    { echo "SIZE_CM must be a number from 1 to 30 (cm), not $size" >&2; exit 2; }
+  need_size_cm "$size"
   size_arg=(--size-cm "$size")
 fi
 run() {  # binary layers threads -> "ns wall particles builds bytes"
