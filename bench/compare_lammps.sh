@@ -22,6 +22,8 @@ threads="${1:-2}"
 steps="${2:-300}"
 rounds="${3:-1}"
 size="${4:-7.4}"
+# After each round's ratio it prints where the time of a step goes in both, grouped by what the
+# two codes do alike (bench/time_breakdown.py: LAMMPS's timing sections, weft's phases).
 # (every argument checked before anything is installed or run)
 source "$here/check_args.sh"
 need_whole THREADS "$threads"
@@ -70,6 +72,8 @@ for round in $(seq 1 "$rounds"); do
   printf 'lammps: %d atoms, %.1f ns per particle-step (steal over both of its runs: %s)\n' "$lmp_atoms" "$lmp_ns" "$(steal_between "$t0" "$t1")"
   printf 'weft:   %d particles (a %s cm patch), %.1f ns per particle-step (%d threads; steal over the timed steps: %s)\n' "$weft_n" "$size" "$weft_ns" "$threads" "$weft_steal"
   python3 -c "print(f'ratio weft / lammps: {$weft_ns / $lmp_ns:.2f}')"
+  echo "$weft_json" > "$work/weft.json"
+  python3 "$here/time_breakdown.py" "$work/lammps.log" "$work/weft.json" || true  # (says what it lacks)
   ratios="$ratios $(python3 -c "print($weft_ns / $lmp_ns)")"
 done
 if [ "$rounds" -gt 1 ]; then

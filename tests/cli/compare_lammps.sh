@@ -48,7 +48,22 @@ log=log.lammps steps=0
 while [ "$#" -gt 0 ]; do
   case "$1" in -log) log="$2"; shift ;; -var) [ "$2" = steps ] && steps="$3"; shift 2 ;; esac; shift
 done
-echo "Loop time of 1.5 on ${NP:-1} procs for $steps steps with 150000 atoms" > "$log"
+cat > "$log" <<LOG
+Loop time of 1.5 on ${NP:-1} procs for $steps steps with 150000 atoms
+
+MPI task timing breakdown:
+Section |  min time  |  avg time  |  max time  |%varavg| %total
+---------------------------------------------------------------
+Pair    | 0.29       | 0.3        | 0.31       |   0.0 | 20.00
+Bond    | 0.23       | 0.24       | 0.25       |   0.0 | 16.00
+Neigh   | 0.59       | 0.6        | 0.61       |   0.0 | 40.00
+Comm    | 0.02       | 0.03       | 0.04       |   0.0 |  2.00
+Output  | 0.002      | 0.003      | 0.004      |   0.0 |  0.20
+Modify  | 0.29       | 0.3        | 0.31       |   0.0 | 20.00
+Other   |            | 0.027      |            |       |  1.80
+
+Nlocal:        75000.0 ave       75000 max       75000 min
+LOG
 SH
 chmod +x "$tmp/bin/mpirun" "$tmp/bin/lmp"
 WEFT="$weft" PATH="$tmp/bin:$PATH" bash "$script" 2 4 2 2 > "$tmp/out" 2>&1 || { cat "$tmp/out"; fail "the run with stand-ins"; }
@@ -71,5 +86,37 @@ if not m: fail("no median over the rounds")
 exact = [t / 2500.0 for _, t in weft]
 if abs(float(m.group(1)) - statistics.median(exact)) > 0.006: fail("the median")
 if abs(float(m.group(2)) - min(exact)) > 0.006 or abs(float(m.group(3)) - max(exact)) > 0.006: fail("the range")
+# Each round's breakdown: LAMMPS's column from the stand-in's sections (seconds x 1e9 / (4 steps x
+# 150,000 atoms)); weft's groups and the rest add up to its whole step, which is its line's time.
+names = ["neighbour lists", "bonds and bars", "pair interactions", "integration", "the rest", "the whole step"]
+want = [1000.0, 400.0, 500.0, 500.0, 100.0, 2500.0]  # Neigh; Bond; Pair; Modify; Comm+Output+Other; loop
+tables = re.findall(r"^where the time goes, ns per particle-step: +LAMMPS +weft\n((?:  .*\n){6})", text, re.M)
+if len(tables) != 2: fail(f"{len(tables)} breakdowns, not one per round")
+for (n, t), table in zip(weft, tables):
+    rows = [re.match(r"^  (.+?): +(-?[0-9.]+) +(-?[0-9.]+)$", line) for line in table.splitlines()]
+    if any(r is None for r in rows) or [r.group(1) for r in rows] != names: fail(f"breakdown rows:\n{table}")
+    lmp = [float(r.group(2)) for r in rows]
+    w = [float(r.group(3)) for r in rows]
+    if any(abs(a - b) > 0.051 for a, b in zip(lmp, want)): fail(f"LAMMPS's column {lmp}, not {want}")
+    if abs(sum(w[:5]) - w[5]) > 0.3 or abs(w[5] - t) > 0.051: fail(f"weft's column {w} does not add up to {t}")
+    if min(w[1:4]) <= 0: fail(f"weft's column {w}: no time in bars, pairs or integration")
 PY
-echo "compare_lammps: bad arguments refused; with stand-ins, ratios and their median as computed"
+# The grouping itself, exactly: phases of powers of two, so each group's sum names its members.
+phases='{"neighbor_build": 1, "neighbor_check": 2, "bars": 4, "damage": 8, "overlaps_pressures": 16,
+ "contacts": 32, "friction_heat": 64, "heat": 128, "kick_drift_shape": 256, "kick_time_step": 512,
+ "bodies": 1024}'
+echo "{\"ns_per_particle_step\": 4096, \"phase_ns_per_particle_step\": $phases}" > "$tmp/w.json"
+(cd "$tmp" && "$tmp/bin/lmp" -var steps 4 -log "$tmp/l.log")
+breakdown="$root/bench/time_breakdown.py"
+python3 "$breakdown" "$tmp/l.log" "$tmp/w.json" > "$tmp/out" || { cat "$tmp/out"; fail "time_breakdown.py"; }
+got=$(awk 'NR > 1 {print $NF}' "$tmp/out" | tr '\n' ' ')
+[ "$got" = "3.0 12.0 240.0 1792.0 2049.0 4096.0 " ] || { cat "$tmp/out"; fail "weft's groups: $got"; }
+# and what it lacks is named, with exit code 1: a phase, or the section table
+python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); del d["phase_ns_per_particle_step"]["bodies"]
+json.dump(d, open(sys.argv[2], "w"))' "$tmp/w.json" "$tmp/w2.json"
+python3 "$breakdown" "$tmp/l.log" "$tmp/w2.json" > "$tmp/out" 2>&1
+[ $? -eq 1 ] && grep -q "no phase bodies" "$tmp/out" || { cat "$tmp/out"; fail "a missing phase"; }
+head -1 "$tmp/l.log" > "$tmp/l2.log"
+python3 "$breakdown" "$tmp/l2.log" "$tmp/w.json" > "$tmp/out" 2>&1
+[ $? -eq 1 ] && grep -q "no timing breakdown" "$tmp/out" || { cat "$tmp/out"; fail "a log without sections"; }
+echo "compare_lammps: bad arguments refused; with stand-ins, ratios, their median and the breakdowns as computed"
