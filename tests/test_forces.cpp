@@ -1,6 +1,7 @@
 // Forces and torques are minus the gradient of their energies (finite differences), and obey
 // Newton's third law, on random configurations of ellipsoids with bars and contacts.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <limits>
@@ -577,4 +578,97 @@ TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
   EXPECT_EQ(s.touching_pairs(), overlapping);  // no record for a pair that does not overlap
   EXPECT_EQ(matched, overlapping);
   EXPECT_GT(overlapping, 300u);  // dense enough: many blocks and vector tails
+}
+
+// compute_overlaps updates each Mie-Grueneisen particle's compression in a staged, vectorised
+// loop (CompressionStage), other laws one by one: each particle that is due (its volume changed,
+// or its energy changed since its last update) must get what compression_update gives it alone
+// (to a few units in the last place for the vectorised law, where the compiler may place its
+// fused multiply-adds differently: the same bits on the development host; exactly for the
+// others), and the rest must be left as they were;
+// with both affine laws, particles in compression and in tension, energies not zero, and (for
+// the staged law) two materials mixed, whose particles must each take their own law's numbers.
+// The pass on one thread and on two (other shares of the rows, other blocks, other stages) must
+// agree to the bit: no particle's rounding may depend on where it falls.
+TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
+  Material mie = kevlar_km2();
+  Material polynomial = kevlar_km2();
+  polynomial.eos = EquationOfState::of(PolynomialEos::silica_table_5_1());
+  const int threads = omp_get_max_threads();
+  for (const Material& material : {mie, polynomial}) {
+    const bool vectorised = material.eos.kind == EosKind::mie_gruneisen;
+    // the same state twice (the same draws), one for each thread count
+    Simulation sims[2];
+    ParticleState ref;
+    ForceScratch ref_s;
+    for (int t = 0; t < 2; ++t) {
+      Simulation& sim = sims[t];
+      sim.materials = {material, vectorised ? steel_4340() : material};
+      sim.params.skin = 0.004;
+      std::mt19937 rng(9);
+      std::uniform_real_distribution<double> u(0, 1);
+      const int n = 1500;
+      for (int i = 0; i < n; ++i) {
+        ParticleInit pi;
+        pi.position = {0.5 * u(rng), 0.5 * u(rng), 0.04 * u(rng)};
+        pi.orientation = random_quat(rng);
+        pi.semi_axes = {0.008 + 0.006 * u(rng), 0.006 + 0.003 * u(rng), 0.004 + 0.002 * u(rng)};
+        pi.mass = 6.4e-6;
+        pi.material = u(rng) < 0.3 ? 1 : 0;
+        sim.particles.add(pi);
+      }
+      sim.initialize();
+      auto& p = sim.particles;
+      auto& s = sim.scratch;
+      compute_overlaps(p, sim.neighbors, sim.params.contact, s, &sim.materials);  // (every one current)
+      // a fifth of the particles moved a little (their volumes and their partners' change), some
+      // reference volumes smaller (tension where the overlap is small), energies that are not
+      // zero, and a fifth marked as not current (due although their volume stays)
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (u(rng) < 0.2) p.x[i] += 0.002 * (u(rng) - 0.5);
+        if (u(rng) < 0.3) p.vol_ref[i] *= 0.97;
+        p.internal_energy[i] = 1e-9 * u(rng);
+        if (u(rng) < 0.2) s.eos_current[i] = 0;
+      }
+      if (t == 0) {
+        ref = p;
+        ref_s.resize_particles(p.size());
+        ref_s.eos_stiffness = s.eos_stiffness;
+        ref_s.eos_current = s.eos_current;
+      }
+      omp_set_num_threads(t == 0 ? 1 : 2);
+      compute_overlaps(p, sim.neighbors, sim.params.contact, s, &sim.materials);
+      omp_set_num_threads(threads);
+    }
+    const ParticleState& p = sims[0].particles;
+    const ForceScratch& s = sims[0].scratch;
+    for (std::size_t i = 0; i < p.size(); ++i) {  // one thread and two
+      ASSERT_EQ(p.pressure[i], sims[1].particles.pressure[i]) << i;
+      ASSERT_EQ(p.internal_energy[i], sims[1].particles.internal_energy[i]) << i;
+      ASSERT_EQ(s.eos_stiffness[i], sims[1].scratch.eos_stiffness[i]) << i;
+    }
+    // one by one, from the state before, with the volumes the pass found
+    ref.vol = p.vol;
+    int due = 0, tension = 0;
+    const auto near = [&](double a, double b) { return vectorised ? std::abs(a - b) <= 4e-16 * std::abs(b) : a == b; };
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      if (ref.vol[i] != ref.vol_prev[i] || !ref_s.eos_current[i]) {
+        ++due;
+        tension += ref.vol[i] > ref.vol_ref[i];
+        compression_update(ref, i, sims[0].materials[ref.material[i]].eos, ref_s);
+      } else {
+        ASSERT_EQ(p.pressure[i], ref.pressure[i]) << i;  // (not due: as it was, to the bit)
+        ASSERT_EQ(p.internal_energy[i], ref.internal_energy[i]) << i;
+        ASSERT_EQ(s.eos_stiffness[i], ref_s.eos_stiffness[i]) << i;
+      }
+      ASSERT_TRUE(near(p.pressure[i], ref.pressure[i])) << i << ": " << p.pressure[i] << " " << ref.pressure[i];
+      ASSERT_TRUE(near(p.internal_energy[i], ref.internal_energy[i])) << i;
+      ASSERT_TRUE(near(s.eos_stiffness[i], ref_s.eos_stiffness[i])) << i;
+      ASSERT_EQ(p.vol_prev[i], ref.vol_prev[i]) << i;
+      ASSERT_EQ(s.eos_current[i], ref_s.eos_current[i]) << i;
+    }
+    EXPECT_GT(due, static_cast<int>(p.size()) / 4);  // (many stages, and tails of a stage that are not whole vectors)
+    EXPECT_LT(due, static_cast<int>(p.size()));
+    EXPECT_GT(tension, 20);
+  }
 }

@@ -193,3 +193,32 @@ TEST(Impact, HowTheLoopsAreCutAmongTheThreadsChangesNoResult) {
   EXPECT_GT(e.dissipated_damage, 0);
   EXPECT_GT(first_heavy.failed_particles(), 0);
 }
+
+// The contact passes cut the rows into shares by the number of threads (ForceScratch::
+// pair_shares), and the shares into blocks: how many threads run must change nothing either.
+// One run on one thread and one on two are the same to the bit through contact, compression,
+// heating and failure. (Each Mie-Grueneisen compression update takes one vectorised loop
+// wherever it falls, CompressionStage: a particle updated on its own rounds differently.)
+TEST(Impact, TheNumberOfThreadsChangesNoResult) {
+  if (omp_get_max_threads() < 2) GTEST_SKIP() << "needs two OpenMP threads";
+  const int threads = omp_get_max_threads();
+  const Scenario s = small_patch(600, 30);
+  omp_set_num_threads(1);
+  Simulation one(s);
+  omp_set_num_threads(2);
+  Simulation two(s);
+  ASSERT_GT(one.particles.size(), 8 * ThreadSplit::kGrain);
+  for (int k = 0; k < 400; ++k) {
+    omp_set_num_threads(1);
+    one.step();
+    omp_set_num_threads(2);
+    two.step();
+    ASSERT_EQ(one.translational_kinetic(), two.translational_kinetic()) << "step " << k;
+  }
+  omp_set_num_threads(threads);
+  expect_same_state(one, two);
+  const EnergyLedger e = one.energy();
+  EXPECT_GT(e.dissipated_friction, 0);
+  EXPECT_GT(e.dissipated_damage, 0);
+  EXPECT_GT(one.failed_particles(), 0);
+}

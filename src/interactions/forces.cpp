@@ -163,6 +163,73 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
   s.eos_current[i] = 1;
 }
 
+namespace {
+// The compression updates of the Mie-Grueneisen particles due in one block of compute_overlaps
+// (up to kCapacity; the other laws take compression_update one by one): staged, padded to whole
+// vectors with copies of the first, and evaluated in one vectorised loop, compression_update's
+// arithmetic with MieGruneisen's law in the same order. One particle's update is a chain of two
+// divisions and the law's polynomials, which the processor overlapped with only the next few
+// particles' gathers (at the full case's 48 us checkpoint, overlaps and pressures 46.8-47.1 ->
+// 44.1 ns per particle-step on one thread, docs/performance.md, session 26). Every
+// Mie-Grueneisen update takes this loop, whichever block and thread it falls in, so its
+// rounding is the same for any cut of the particles and any number of threads: a vectorised
+// loop and a particle's own update may place the compiler's fused multiply-adds differently (a
+// first version, over a block's particles as selects, differed from compression_update in the
+// last place for about 1 % of them; this one gives the same bits on the development host).
+struct CompressionStage {
+  static constexpr std::size_t kLanes = 8, kCapacity = 256;
+  std::size_t n = 0;
+  alignas(64) std::int32_t index[kCapacity + kLanes];
+  alignas(64) double V[kCapacity + kLanes], V_prev[kCapacity + kLanes], V_ref[kCapacity + kLanes],
+      mass[kCapacity + kLanes], P0[kCapacity + kLanes], U0[kCapacity + kLanes];
+  const MieGruneisen* law = nullptr;  // the staged particles' law (one at a time)
+  alignas(64) double U[kCapacity + kLanes], P[kCapacity + kLanes], stiffness[kCapacity + kLanes];
+
+  // Particle i, whose law is `of`, staged (the stage applied first where it is full or holds
+  // another law's particles).
+  void add(ParticleState& p, ForceScratch& s, std::size_t i, const MieGruneisen& of) {
+    if (n == kCapacity || (n > 0 && law != &of)) apply(p, s);
+    law = &of;
+    index[n] = static_cast<std::int32_t>(i);
+    V[n] = p.vol[i]; V_prev[n] = p.vol_prev[i]; V_ref[n] = p.vol_ref[i]; mass[n] = p.mass[i];
+    P0[n] = p.pressure[i]; U0[n] = p.internal_energy[i];
+    ++n;
+  }
+  // The staged updates into their particles; the stage is then empty.
+  void apply(ParticleState& p, ForceScratch& s) {
+    if (n == 0) return;
+    const std::size_t padded = (n + kLanes - 1) / kLanes * kLanes;
+    for (std::size_t c = n; c < padded; ++c) {
+      V[c] = V[0]; V_prev[c] = V_prev[0]; V_ref[c] = V_ref[0]; mass[c] = mass[0]; P0[c] = P0[0]; U0[c] = U0[0];
+    }
+    const MieGruneisen L = *law;  // (a local copy: loads through a pointer do not vectorise)
+#pragma omp simd simdlen(8)
+    for (std::size_t c = 0; c < padded; ++c) {
+      const double inv_V = 1.0 / V[c];
+      const double dV = V[c] - V_prev[c];
+      const double mu = V_ref[c] * inv_V - 1.0;
+      const double inv_m = 1.0 / mass[c];
+      const AffineInEnergy k = L.affine(mu);
+      const double Pstar = std::max(0.0, k.a + k.b * ((U0[c] - P0[c] * dV) * inv_m));
+      const double Uc = U0[c] - 0.5 * (P0[c] + Pstar) * dV;
+      const double u = Uc * inv_m;
+      U[c] = Uc;
+      P[c] = std::max(0.0, k.a + k.b * u);
+      stiffness[c] = (k.da + k.db * u) * V_ref[c] * inv_V * inv_V;  // -dP/dV = dP/dmu V_ref / V^2
+    }
+    for (std::size_t c = 0; c < n; ++c) {
+      const std::size_t i = static_cast<std::size_t>(index[c]);
+      p.internal_energy[i] = U[c];
+      p.pressure[i] = P[c];
+      p.vol_prev[i] = V[c];
+      s.eos_stiffness[i] = stiffness[c];
+      s.eos_current[i] = 1;
+    }
+    n = 0;
+  }
+};
+}  // namespace
+
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s) {
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
@@ -253,9 +320,10 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       std::fill(s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i0, 0)),
                 s.slot_record.begin() + static_cast<std::ptrdiff_t>(nl.slot(i1, 0)), ForceScratch::kNoRecord);
     }
+    constexpr std::size_t kBlock = 256;
     // Each particle's volume from all of its pairs (both halves of its row), and its row packed
     // to the records it touches, for the gathers of the later passes.
-    auto gather = [&](std::size_t i) {
+    auto gather = [&](std::size_t i) -> bool {
       const int cnt = nl.count(i);
       std::uint32_t* rec_of = s.slot_record.data() + nl.slot(i, 0);
       double osum = 0;
@@ -272,12 +340,22 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       s.pair_count[i] = m;
       s.contacts[i] = touching;
       p.vol[i] = p.vol_free[i] - law.overlap_share * osum;
-      // (with no change of volume since an update at this energy, the update would give the
-      // same: dU = 0, and the same pressure and stiffness; most of the fabric touches nothing)
-      if (materials && (p.vol[i] != p.vol_prev[i] || !s.eos_current[i]))
-        compression_update(p, i, (*materials)[p.material[i]].eos, s);
+      // Whether its compression update is due (with no change of volume since an update at this
+      // energy, the update would give the same: dU = 0, and the same pressure and stiffness;
+      // most of the fabric touches nothing). The caller does it.
+      return materials && (p.vol[i] != p.vol_prev[i] || !s.eos_current[i]);
     };
-    constexpr std::size_t kBlock = 256;
+    // A particle's compression update, once its volume is known: staged where its law is
+    // Mie-Grueneisen (CompressionStage; the stage is applied after the block), now otherwise.
+    CompressionStage stage;  // (on the thread's stack: 36 KB)
+    auto compress = [&](std::size_t i) {
+      const EquationOfState& eos = (*materials)[p.material[i]].eos;
+      if (eos.kind != EosKind::mie_gruneisen) {
+        compression_update(p, i, eos, s);
+        return;
+      }
+      stage.add(p, s, i, eos.mg);
+    };
     constexpr std::size_t kOverlapLanes = 8;
     constexpr std::size_t kCandidateAhead = 64, kStageAhead = 16;  // software prefetch distances
     const std::int32_t* up_i = nl.upper_i();
@@ -384,7 +462,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
           ps.frx = ps.fry = ps.frz = 0;
         }
         for (std::size_t i = b0; i < b1; ++i)
-          if (ready(i, i0)) gather(i);
+          if (ready(i, i0) && gather(i)) compress(i);
+        stage.apply(p, s);
       }
       s.arena_used[sh] = used;
     });
@@ -393,7 +472,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     deal_shares(s, nshares, 1, [&](const int sh) {
       const auto [i0, i1] = nl.share(sh, nshares);
       for (std::size_t i = i0; i < i1; ++i)
-        if (!ready(i, i0)) gather(i);
+        if (!ready(i, i0) && gather(i)) compress(i);
+      stage.apply(p, s);
     });
   }
   if (full) throw std::runtime_error("contact records: more touching pairs in one share of the rows than the record index can name");
