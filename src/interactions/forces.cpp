@@ -140,34 +140,62 @@ inline double bulk_stiffness(const ParticleState& p, std::size_t i, const Equati
 }
 }  // namespace
 
-void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
-  const double V = p.vol[i];
+namespace {
+// One compression step of a particle from V_prev to V (the trapezoidal predictor-corrector of
+// dU = -P dV): its energy, pressure and bulk stiffness -dP/dV. law_at(mu) gives the law at the
+// particle's compression as functions of the specific energy u: pressure(u), clipped at 0, and
+// stiffness(u), dP/dmu. compression_update and CompressionStage both take it, so the two cannot
+// drift apart.
+struct CompressionStep {
+  double U, P, stiffness;
+};
+template <class LawAt>
+[[gnu::always_inline]] inline CompressionStep compression_step(double V, double V_prev, double V_ref, double mass,
+                                                               double P0, double U0, const LawAt& law_at) {
   const double inv_V = 1.0 / V;
-  const double dV = V - p.vol_prev[i];
-  const double mu = p.vol_ref[i] * inv_V - 1.0;
-  const double inv_m = 1.0 / p.mass[i];
-  const double P0 = p.pressure[i];
-  const double U0 = p.internal_energy[i];
-  // The law at this mu: evaluated once where it is affine in the energy.
-  const bool affine = eos.affine_in_energy();
-  const AffineInEnergy c = affine ? eos.affine(mu) : AffineInEnergy{};
-  auto pressure = [&](double u) { return affine ? std::max(0.0, c.a + c.b * u) : eos.clipped_pressure(mu, u); };
-  const double Pstar = pressure((U0 - P0 * dV) * inv_m);
+  const double dV = V - V_prev;
+  const double mu = V_ref * inv_V - 1.0;
+  const double inv_m = 1.0 / mass;
+  const auto law = law_at(mu);
+  const double Pstar = law.pressure((U0 - P0 * dV) * inv_m);
   const double U = U0 - 0.5 * (P0 + Pstar) * dV;
   const double u = U * inv_m;
-  p.internal_energy[i] = U;
-  p.pressure[i] = pressure(u);
-  p.vol_prev[i] = V;
-  const double dP_dmu = affine ? c.da + c.db * u : eos.stiffness(mu, u);
-  s.eos_stiffness[i] = dP_dmu * p.vol_ref[i] * inv_V * inv_V;  // -dP/dV = dP/dmu V_ref / V^2
+  return {U, law.pressure(u), law.stiffness(u) * V_ref * inv_V * inv_V};  // -dP/dV = dP/dmu V_ref / V^2
+}
+// A law affine in the energy at one compression (EquationOfState::affine: one evaluation of the
+// law per step), and any law at one compression.
+struct AffineLawAt {
+  AffineInEnergy c;
+  double pressure(double u) const { return std::max(0.0, c.a + c.b * u); }
+  double stiffness(double u) const { return c.da + c.db * u; }
+};
+struct LawAt {
+  const EquationOfState& eos;
+  double mu;
+  double pressure(double u) const { return eos.clipped_pressure(mu, u); }
+  double stiffness(double u) const { return eos.stiffness(mu, u); }
+};
+}  // namespace
+
+void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
+  const CompressionStep r =
+      eos.affine_in_energy()
+          ? compression_step(p.vol[i], p.vol_prev[i], p.vol_ref[i], p.mass[i], p.pressure[i], p.internal_energy[i],
+                             [&](double mu) { return AffineLawAt{eos.affine(mu)}; })
+          : compression_step(p.vol[i], p.vol_prev[i], p.vol_ref[i], p.mass[i], p.pressure[i], p.internal_energy[i],
+                             [&](double mu) { return LawAt{eos, mu}; });
+  p.internal_energy[i] = r.U;
+  p.pressure[i] = r.P;
+  p.vol_prev[i] = p.vol[i];
+  s.eos_stiffness[i] = r.stiffness;
   s.eos_current[i] = 1;
 }
 
 namespace {
 // The compression updates of the Mie-Grueneisen particles due in one block of compute_overlaps
 // (up to kCapacity; the other laws take compression_update one by one): staged, padded to whole
-// vectors with copies of the first, and evaluated in one vectorised loop, compression_update's
-// arithmetic with MieGruneisen's law in the same order. One particle's update is a chain of two
+// vectors with copies of the first, and evaluated in one vectorised loop (compression_step, as
+// compression_update does, with MieGruneisen's law). One particle's update is a chain of two
 // divisions and the law's polynomials, which the processor overlapped with only the next few
 // particles' gathers (at the full case's 48 us checkpoint, overlaps and pressures 46.8-47.1 ->
 // 44.1 ns per particle-step on one thread, docs/performance.md, session 26). Every
@@ -205,17 +233,11 @@ struct CompressionStage {
     const MieGruneisen L = *law;  // (a local copy: loads through a pointer do not vectorise)
 #pragma omp simd simdlen(8)
     for (std::size_t c = 0; c < padded; ++c) {
-      const double inv_V = 1.0 / V[c];
-      const double dV = V[c] - V_prev[c];
-      const double mu = V_ref[c] * inv_V - 1.0;
-      const double inv_m = 1.0 / mass[c];
-      const AffineInEnergy k = L.affine(mu);
-      const double Pstar = std::max(0.0, k.a + k.b * ((U0[c] - P0[c] * dV) * inv_m));
-      const double Uc = U0[c] - 0.5 * (P0[c] + Pstar) * dV;
-      const double u = Uc * inv_m;
-      U[c] = Uc;
-      P[c] = std::max(0.0, k.a + k.b * u);
-      stiffness[c] = (k.da + k.db * u) * V_ref[c] * inv_V * inv_V;  // -dP/dV = dP/dmu V_ref / V^2
+      const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
+                                                 [&](double mu) { return AffineLawAt{L.affine(mu)}; });
+      U[c] = r.U;
+      P[c] = r.P;
+      stiffness[c] = r.stiffness;
     }
     for (std::size_t c = 0; c < n; ++c) {
       const std::size_t i = static_cast<std::size_t>(index[c]);
