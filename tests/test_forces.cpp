@@ -358,6 +358,21 @@ ParticleState random_cloud(std::mt19937& rng, int n, const Vec3& box, Velocity&&
   }
   return p;
 }
+// n ellipsoids, each of its own shape and orientation, at random in the box [0, box), of mass
+// 6.4e-6, into sim; particle i of material material_of(rng) (drawn last, from the same generator).
+template <class MaterialOf>
+void add_random_ellipsoids(Simulation& sim, std::mt19937& rng, int n, const Vec3& box, MaterialOf&& material_of) {
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < n; ++i) {
+    ParticleInit pi;
+    pi.position = {box.x * u(rng), box.y * u(rng), box.z * u(rng)};
+    pi.orientation = random_quat(rng);
+    pi.semi_axes = {0.008 + 0.006 * u(rng), 0.006 + 0.003 * u(rng), 0.004 + 0.002 * u(rng)};
+    pi.mass = 6.4e-6;
+    pi.material = material_of(rng);
+    sim.particles.add(pi);
+  }
+}
 }  // namespace
 
 TEST(NeighborList, MatchesBruteForceAndIsSymmetricWithMirrorsInAThinSheet) { check_neighbor_list(1.2, 0.03); }
@@ -529,16 +544,7 @@ TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
   sim.materials = {kevlar_km2()};
   sim.params.skin = 0.004;
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(0, 1);
-  const int n = 1500;
-  for (int i = 0; i < n; ++i) {
-    ParticleInit pi;
-    pi.position = {0.6 * u(rng), 0.6 * u(rng), 0.04 * u(rng)};
-    pi.orientation = random_quat(rng);
-    pi.semi_axes = {0.008 + 0.006 * u(rng), 0.006 + 0.003 * u(rng), 0.004 + 0.002 * u(rng)};  // each its own shape
-    pi.mass = 6.4e-6;
-    sim.particles.add(pi);
-  }
+  add_random_ellipsoids(sim, rng, 1500, {0.6, 0.6, 0.04}, [](std::mt19937&) { return 0; });
   sim.initialize();
   const auto& p = sim.particles;
   const auto& s = sim.scratch;
@@ -607,16 +613,7 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
       sim.params.skin = 0.004;
       std::mt19937 rng(9);
       std::uniform_real_distribution<double> u(0, 1);
-      const int n = 1500;
-      for (int i = 0; i < n; ++i) {
-        ParticleInit pi;
-        pi.position = {0.5 * u(rng), 0.5 * u(rng), 0.04 * u(rng)};
-        pi.orientation = random_quat(rng);
-        pi.semi_axes = {0.008 + 0.006 * u(rng), 0.006 + 0.003 * u(rng), 0.004 + 0.002 * u(rng)};
-        pi.mass = 6.4e-6;
-        pi.material = u(rng) < 0.3 ? 1 : 0;
-        sim.particles.add(pi);
-      }
+      add_random_ellipsoids(sim, rng, 1500, {0.5, 0.5, 0.04}, [&](std::mt19937& g) { return u(g) < 0.3 ? 1 : 0; });
       sim.initialize();
       auto& p = sim.particles;
       auto& s = sim.scratch;
