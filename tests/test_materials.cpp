@@ -48,8 +48,7 @@ TEST(EquationOfState, AffineFormMatchesPressureAndStiffness) {
   MieGruneisen shifted = steel_4340().eos.mg;
   shifted.u0 = 0.0004;
   for (const EquationOfState& eos : {kevlar_km2().eos, steel_4340().eos, EquationOfState::of(shifted),
-                                     EquationOfState::of(PolynomialEos::silica_table_5_1())}) {
-    ASSERT_TRUE(eos.affine_in_energy());
+                                     EquationOfState::of(PolynomialEos::silica_table_5_1()), stf_kevlar().eos}) {
     for (double mu : {-0.03, 0.0, 0.02, 0.15, 0.4}) {
       const AffineInEnergy c = eos.affine(mu);
       for (double u : {0.0, 0.0007, 0.003}) {

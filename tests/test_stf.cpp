@@ -166,6 +166,28 @@ TEST(MixtureEos, StiffnessIsTheDerivative) {
     }
 }
 
+// The affine form that the compression step takes (MixtureEos::affine: one table look-up per
+// particle and step) against the split's own pressure and stiffness: in tension, across the table
+// (at nodes and between them) and beyond it, for the STF mixture and for each pure constituent.
+TEST(MixtureEos, AffineFormMatchesPressureAndStiffness) {
+  const auto parts = stf_parts();
+  std::vector<MixtureEos> laws{stf_mixture()};
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> f(3, 0.0);
+    f[k] = 1.0;
+    laws.emplace_back(parts, f);
+  }
+  for (const MixtureEos& mx : laws)
+    for (double mu : {-0.7, -0.2, -0.0137, 0.0, 0.002, 0.0501, 0.3, 1.2, 3.999, 5.0 /* beyond the table */}) {
+      const AffineInEnergy c = mx.affine(mu);
+      for (double u : {-0.001, 0.0, 0.004, 0.03}) {
+        const double P = mx.pressure(mu, u), K = mx.stiffness(mu, u);
+        EXPECT_NEAR(c.a + c.b * u, P, 1e-13 * (std::abs(P) + std::abs(c.a)) + 1e-15) << "mu " << mu << " u " << u;
+        EXPECT_NEAR(c.da + c.db * u, K, 1e-13 * (std::abs(K) + std::abs(c.da)) + 1e-15) << "mu " << mu << " u " << u;
+      }
+    }
+}
+
 TEST(EquationOfState, DispatchesToEachLaw) {
   const Material k = kevlar_km2(), s = silica(), x = stf_kevlar();
   EXPECT_EQ(k.eos.kind, EosKind::mie_gruneisen);

@@ -143,9 +143,9 @@ inline double bulk_stiffness(const ParticleState& p, std::size_t i, const Equati
 namespace {
 // One compression step of a particle from V_prev to V (the trapezoidal predictor-corrector of
 // dU = -P dV): its energy, pressure and bulk stiffness -dP/dV. law_at(mu) gives the law at the
-// particle's compression as functions of the specific energy u: pressure(u), clipped at 0, and
-// stiffness(u), dP/dmu. compression_update and CompressionStage both take it, so the two cannot
-// drift apart.
+// particle's compression (AffineLawAt: every law is affine in the energy at a fixed compression,
+// EquationOfState::affine): pressure(u), clipped at 0, and stiffness(u), dP/dmu.
+// compression_update and CompressionStage both take it, so the two cannot drift apart.
 struct CompressionStep {
   double U, P, stiffness;
 };
@@ -162,28 +162,17 @@ template <class LawAt>
   const double u = U * inv_m;
   return {U, law.pressure(u), law.stiffness(u) * V_ref * inv_V * inv_V};  // -dP/dV = dP/dmu V_ref / V^2
 }
-// A law affine in the energy at one compression (EquationOfState::affine: one evaluation of the
-// law per step), and any law at one compression.
+// A law at one compression, from its affine form (one evaluation of the law per step).
 struct AffineLawAt {
   AffineInEnergy c;
   double pressure(double u) const { return std::max(0.0, c.a + c.b * u); }
   double stiffness(double u) const { return c.da + c.db * u; }
 };
-struct LawAt {
-  const EquationOfState& eos;
-  double mu;
-  double pressure(double u) const { return eos.clipped_pressure(mu, u); }
-  double stiffness(double u) const { return eos.stiffness(mu, u); }
-};
 }  // namespace
 
 void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
-  const CompressionStep r =
-      eos.affine_in_energy()
-          ? compression_step(p.vol[i], p.vol_prev[i], p.vol_ref[i], p.mass[i], p.pressure[i], p.internal_energy[i],
-                             [&](double mu) { return AffineLawAt{eos.affine(mu)}; })
-          : compression_step(p.vol[i], p.vol_prev[i], p.vol_ref[i], p.mass[i], p.pressure[i], p.internal_energy[i],
-                             [&](double mu) { return LawAt{eos, mu}; });
+  const CompressionStep r = compression_step(p.vol[i], p.vol_prev[i], p.vol_ref[i], p.mass[i], p.pressure[i],
+                                             p.internal_energy[i], [&](double mu) { return AffineLawAt{eos.affine(mu)}; });
   p.internal_energy[i] = r.U;
   p.pressure[i] = r.P;
   p.vol_prev[i] = p.vol[i];

@@ -59,12 +59,14 @@ struct EquationOfState {
       default: return mg.stiffness(mu, u);
     }
   }
-  // The Mie-Grueneisen and the polynomial laws are affine in the specific internal energy at a
-  // fixed compression (AffineInEnergy), so a compression step needs one evaluation of the law;
-  // the mixture is not (its energy split between the constituents depends on mu and u).
-  bool affine_in_energy() const { return kind != EosKind::mixture; }
-  AffineInEnergy affine(double mu) const {  // only where affine_in_energy()
-    return kind == EosKind::polynomial ? poly.affine(mu) : mg.affine(mu);
+  // Every law is affine in the specific internal energy at a fixed compression (AffineInEnergy;
+  // the mixture too, MixtureEos::affine), so a compression step needs one evaluation of the law.
+  AffineInEnergy affine(double mu) const {
+    switch (kind) {
+      case EosKind::polynomial: return poly.affine(mu);
+      case EosKind::mixture: return mixture.affine(mu);
+      default: return mg.affine(mu);
+    }
   }
   double reference_density() const {
     switch (kind) {

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "materials/affine_in_energy.hpp"
 #include "materials/mie_gruneisen.hpp"
 #include "materials/polynomial_eos.hpp"
 
@@ -109,6 +110,12 @@ class MixtureEos {
   double clipped_pressure(double mu, double u) const { const double P = pressure(mu, u); return P > 0 ? P : 0.0; }
   // dP/dmu at fixed u (stable time step, contact stiffness).
   double stiffness(double mu, double u) const;
+  // The law at fixed mu in its affine form, P = a + b u and dP/dmu = da + db u (AffineInEnergy):
+  // the split above is affine in u (u_k = u_sk + c_vk theta_k (u - U_s) / W), and so are each
+  // constituent's P_k and the sum of eq 5.19. One table look-up gives a step's three evaluations
+  // (the compression step's predictor, its pressure and its stiffness), where pressure() and
+  // stiffness() take one each.
+  AffineInEnergy affine(double mu) const;
   // Eq 5.26: T = sum_k f_k T_k c_vk / c_v, with T_k = theta_k (T0 + X), for a mixture whose
   // reference state (mu = 0, u = U_s(0)) is at temperature T0.
   double temperature(double mu, double u, double T0) const;
@@ -200,6 +207,34 @@ inline double MixtureEos::stiffness(double mu, double u) const {
     K += phi_[p] * (c.da + c.db * uk[p] + c.b * duk[p]);
   }
   return K;
+}
+
+inline AffineInEnergy MixtureEos::affine(double mu) const {
+  Lookup L;
+  lookup(mu, L);
+  double Us = 0, W = 0, dUs = 0, dW = 0;
+  for (int p = 0; p < n_; ++p) {
+    Us += f_[p] * L.us[p];
+    W += f_[p] * law_[p].specific_heat * L.th[p];
+    dUs += f_[p] * L.dus[p];
+    dW += f_[p] * law_[p].specific_heat * L.dth[p];
+  }
+  // split()'s X = (u - U_s) / W = X0 + X1 u, and its dX/dmu = -(dU_s + X dW) / W = dX0 + dX1 u.
+  const double X1 = 1.0 / W, X0 = -Us * X1;
+  const double dX0 = -(dUs + X0 * dW) * X1, dX1 = -dW * X1 * X1;
+  AffineInEnergy r{0, 0, 0, 0};
+  for (int p = 0; p < n_; ++p) {
+    const double c = law_[p].specific_heat;
+    const double uk0 = L.us[p] + c * L.th[p] * X0, uk1 = c * L.th[p] * X1;  // u_k = uk0 + uk1 u
+    const double dk0 = L.dus[p] + c * (L.dth[p] * X0 + L.th[p] * dX0);     // du_k/dmu = dk0 + dk1 u
+    const double dk1 = c * (L.dth[p] * X1 + L.th[p] * dX1);
+    const AffineInEnergy k = law_[p].affine(mu);
+    r.a += phi_[p] * (k.a + k.b * uk0);
+    r.b += phi_[p] * k.b * uk1;
+    r.da += phi_[p] * (k.da + k.db * uk0 + k.b * dk0);  // stiffness(): da_k + db_k u_k + b_k du_k/dmu
+    r.db += phi_[p] * (k.db * uk1 + k.b * dk1);
+  }
+  return r;
 }
 
 }  // namespace weft
