@@ -600,9 +600,10 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
   Material mie = kevlar_km2();
   Material polynomial = kevlar_km2();
   polynomial.eos = EquationOfState::of(PolynomialEos::silica_table_5_1());
+  const Material mixture = stf_kevlar();
   const int threads = omp_get_max_threads();
-  for (const Material& material : {mie, polynomial}) {
-    const bool vectorised = material.eos.kind == EosKind::mie_gruneisen;
+  for (const Material& material : {mie, polynomial, mixture}) {
+    const bool vectorised = material.eos.kind != EosKind::polynomial;
     // the same state twice (the same draws), one for each thread count
     Simulation sims[2];
     ParticleState ref;
@@ -647,7 +648,14 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
     // one by one, from the state before, with the volumes the pass found
     ref.vol = p.vol;
     int due = 0, tension = 0;
-    const auto near = [&](double a, double b) { return vectorised ? std::abs(a - b) <= 4e-16 * std::abs(b) : a == b; };
+    // (the mixture's coefficients come from a batch of table look-ups, MixtureEos::affine_batch,
+    // the same numbers to rounding; its pressure a + b u is a difference of terms up to 1e4 times
+    // larger at these states, so its tolerance is relative to a pressure of 1e-3 Mbar as well)
+    const bool mix = material.eos.kind == EosKind::mixture;
+    const double rel = mix ? 1e-13 : 4e-16;
+    const auto near = [&](double a, double b, double floor = 0.0) {
+      return vectorised ? std::abs(a - b) <= rel * (std::abs(b) + (mix ? floor : 0.0)) : a == b;
+    };
     for (std::size_t i = 0; i < ref.size(); ++i) {
       if (ref.vol[i] != ref.vol_prev[i] || !ref_s.eos_current[i]) {
         ++due;
@@ -658,9 +666,9 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
         ASSERT_EQ(p.internal_energy[i], ref.internal_energy[i]) << i;
         ASSERT_EQ(s.eos_stiffness[i], ref_s.eos_stiffness[i]) << i;
       }
-      ASSERT_TRUE(near(p.pressure[i], ref.pressure[i])) << i << ": " << p.pressure[i] << " " << ref.pressure[i];
-      ASSERT_TRUE(near(p.internal_energy[i], ref.internal_energy[i])) << i;
-      ASSERT_TRUE(near(s.eos_stiffness[i], ref_s.eos_stiffness[i])) << i;
+      ASSERT_TRUE(near(p.pressure[i], ref.pressure[i], 1e-3)) << i << ": " << p.pressure[i] << " " << ref.pressure[i];
+      ASSERT_TRUE(near(p.internal_energy[i], ref.internal_energy[i])) << i << ": " << p.internal_energy[i] << " " << ref.internal_energy[i];
+      ASSERT_TRUE(near(s.eos_stiffness[i], ref_s.eos_stiffness[i])) << i << ": " << s.eos_stiffness[i] << " " << ref_s.eos_stiffness[i];
       ASSERT_EQ(p.vol_prev[i], ref.vol_prev[i]) << i;
       ASSERT_EQ(s.eos_current[i], ref_s.eos_current[i]) << i;
     }

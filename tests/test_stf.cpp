@@ -167,8 +167,9 @@ TEST(MixtureEos, StiffnessIsTheDerivative) {
 }
 
 // The affine form that the compression step takes (MixtureEos::affine: one table look-up per
-// particle and step) against the split's own pressure and stiffness: in tension, across the table
-// (at nodes and between them) and beyond it, for the STF mixture and for each pure constituent.
+// particle and step, and affine_batch, the compression stage's) against the split's own pressure
+// and stiffness: in tension, across the table (at nodes and between them) and beyond both of its
+// ends, for the STF mixture and for each pure constituent.
 TEST(MixtureEos, AffineFormMatchesPressureAndStiffness) {
   const auto parts = stf_parts();
   std::vector<MixtureEos> laws{stf_mixture()};
@@ -177,15 +178,27 @@ TEST(MixtureEos, AffineFormMatchesPressureAndStiffness) {
     f[k] = 1.0;
     laws.emplace_back(parts, f);
   }
-  for (const MixtureEos& mx : laws)
-    for (double mu : {-0.7, -0.2, -0.0137, 0.0, 0.002, 0.0501, 0.3, 1.2, 3.999, 5.0 /* beyond the table */}) {
+  // the batch of the compression stage at the same compressions (and a count that is not a
+  // whole number of its chunks)
+  const std::vector<double> mus{-0.7, -0.2, -0.0137, 0.0, 0.002, 0.0501, 0.3, 1.2, 3.999, 5.0 /* beyond the table */,
+                                -0.6 /* the table's lower end */, -0.65, 4.002, 0.1234, 0.777, 2.0001, 3.5, -0.4, 0.0005};
+  const std::size_t n = mus.size();
+  for (const MixtureEos& mx : laws) {
+    std::vector<double> a(n), b(n), da(n), db(n);
+    mx.affine_batch(mus.data(), n, a.data(), b.data(), da.data(), db.data());
+    for (std::size_t q = 0; q < n; ++q) {
+      const double mu = mus[q];
       const AffineInEnergy c = mx.affine(mu);
       for (double u : {-0.001, 0.0, 0.004, 0.03}) {
         const double P = mx.pressure(mu, u), K = mx.stiffness(mu, u);
-        EXPECT_NEAR(c.a + c.b * u, P, 1e-13 * (std::abs(P) + std::abs(c.a)) + 1e-15) << "mu " << mu << " u " << u;
-        EXPECT_NEAR(c.da + c.db * u, K, 1e-13 * (std::abs(K) + std::abs(c.da)) + 1e-15) << "mu " << mu << " u " << u;
+        const double tol_P = 1e-13 * (std::abs(P) + std::abs(c.a)) + 1e-15, tol_K = 1e-13 * (std::abs(K) + std::abs(c.da)) + 1e-15;
+        EXPECT_NEAR(c.a + c.b * u, P, tol_P) << "mu " << mu << " u " << u;
+        EXPECT_NEAR(c.da + c.db * u, K, tol_K) << "mu " << mu << " u " << u;
+        EXPECT_NEAR(a[q] + b[q] * u, P, tol_P) << "batch, mu " << mu << " u " << u;
+        EXPECT_NEAR(da[q] + db[q] * u, K, tol_K) << "batch, mu " << mu << " u " << u;
       }
     }
+  }
 }
 
 TEST(EquationOfState, DispatchesToEachLaw) {

@@ -181,30 +181,35 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
 }
 
 namespace {
-// The compression updates of the Mie-Grueneisen particles due in one block of compute_overlaps
-// (up to kCapacity; the other laws take compression_update one by one): staged, padded to whole
-// vectors with copies of the first, and evaluated in one vectorised loop (compression_step, as
-// compression_update does, with MieGruneisen's law). One particle's update is a chain of two
-// divisions and the law's polynomials, which the processor overlapped with only the next few
-// particles' gathers (at the full case's 48 us checkpoint, overlaps and pressures 46.8-47.1 ->
-// 44.1 ns per particle-step on one thread, docs/performance.md, session 26). Every
-// Mie-Grueneisen update takes this loop, whichever block and thread it falls in, so its
-// rounding is the same for any cut of the particles and any number of threads: a vectorised
-// loop and a particle's own update may place the compiler's fused multiply-adds differently (a
-// first version, over a block's particles as selects, differed from compression_update in the
-// last place for about 1 % of them; this one gives the same bits on the development host).
+// The compression updates of the Mie-Grueneisen and STF mixture particles due in one block of
+// compute_overlaps (up to kCapacity; the polynomial law takes compression_update one by one):
+// staged, padded to whole vectors with copies of the first, and evaluated in one vectorised loop
+// (compression_step, as compression_update does; the mixture's coefficients first, for the whole
+// stage, by MixtureEos::affine_batch). One particle's update is a chain of two divisions and the
+// law's polynomials (the mixture's: a table look-up and a third division as well), which the
+// processor overlapped with only the next few particles' gathers (at the full case's 48 us
+// checkpoint, overlaps and pressures 46.8-47.1 -> 44.1 ns per particle-step on one thread,
+// docs/performance.md, session 26). Every update of these laws takes this loop, whichever block
+// and thread it falls in, so its rounding is the same for any cut of the particles and any
+// number of threads: a vectorised loop and a particle's own update may place the compiler's
+// fused multiply-adds differently (a first version, over a block's particles as selects,
+// differed from compression_update in the last place for about 1 % of them; this one gives the
+// same bits for Mie-Grueneisen on the development host).
 struct CompressionStage {
   static constexpr std::size_t kLanes = 8, kCapacity = 256;
   std::size_t n = 0;
   alignas(64) std::int32_t index[kCapacity + kLanes];
   alignas(64) double V[kCapacity + kLanes], V_prev[kCapacity + kLanes], V_ref[kCapacity + kLanes],
       mass[kCapacity + kLanes], P0[kCapacity + kLanes], U0[kCapacity + kLanes];
-  const MieGruneisen* law = nullptr;  // the staged particles' law (one at a time)
+  const EquationOfState* law = nullptr;  // the staged particles' law (one at a time)
   alignas(64) double U[kCapacity + kLanes], P[kCapacity + kLanes], stiffness[kCapacity + kLanes];
+  // the STF mixture's affine form at each staged compression (MixtureEos::affine_batch)
+  alignas(64) double mu[kCapacity + kLanes], a[kCapacity + kLanes], b[kCapacity + kLanes], da[kCapacity + kLanes],
+      db[kCapacity + kLanes];
 
-  // Particle i, whose law is `of`, staged (the stage applied first where it is full or holds
-  // another law's particles).
-  void add(ParticleState& p, ForceScratch& s, std::size_t i, const MieGruneisen& of) {
+  // Particle i, whose law is `of` (Mie-Grueneisen or the mixture), staged (the stage applied first
+  // where it is full or holds another law's particles).
+  void add(ParticleState& p, ForceScratch& s, std::size_t i, const EquationOfState& of) {
     if (n == kCapacity || (n > 0 && law != &of)) apply(p, s);
     law = &of;
     index[n] = static_cast<std::int32_t>(i);
@@ -219,14 +224,29 @@ struct CompressionStage {
     for (std::size_t c = n; c < padded; ++c) {
       V[c] = V[0]; V_prev[c] = V_prev[0]; V_ref[c] = V_ref[0]; mass[c] = mass[0]; P0[c] = P0[0]; U0[c] = U0[0];
     }
-    const MieGruneisen L = *law;  // (a local copy: loads through a pointer do not vectorise)
+    if (law->kind == EosKind::mixture) {
+      // the law's coefficients first (its table look-ups over the stage), then the steps
 #pragma omp simd simdlen(8)
-    for (std::size_t c = 0; c < padded; ++c) {
-      const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
-                                                 [&](double mu) { return AffineLawAt{L.affine(mu)}; });
-      U[c] = r.U;
-      P[c] = r.P;
-      stiffness[c] = r.stiffness;
+      for (std::size_t c = 0; c < padded; ++c) mu[c] = V_ref[c] / V[c] - 1.0;
+      law->mixture.affine_batch(mu, padded, a, b, da, db);
+#pragma omp simd simdlen(8)
+      for (std::size_t c = 0; c < padded; ++c) {
+        const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
+                                                   [&](double) { return AffineLawAt{{a[c], b[c], da[c], db[c]}}; });
+        U[c] = r.U;
+        P[c] = r.P;
+        stiffness[c] = r.stiffness;
+      }
+    } else {
+      const MieGruneisen L = law->mg;  // (a local copy: loads through a pointer do not vectorise)
+#pragma omp simd simdlen(8)
+      for (std::size_t c = 0; c < padded; ++c) {
+        const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
+                                                   [&](double mu) { return AffineLawAt{L.affine(mu)}; });
+        U[c] = r.U;
+        P[c] = r.P;
+        stiffness[c] = r.stiffness;
+      }
     }
     for (std::size_t c = 0; c < n; ++c) {
       const std::size_t i = static_cast<std::size_t>(index[c]);
@@ -357,15 +377,16 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       return materials && (p.vol[i] != p.vol_prev[i] || !s.eos_current[i]);
     };
     // A particle's compression update, once its volume is known: staged where its law is
-    // Mie-Grueneisen (CompressionStage; the stage is applied after the block), now otherwise.
-    CompressionStage stage;  // (on the thread's stack: 36 KB)
+    // Mie-Grueneisen or the mixture (CompressionStage; the stage is applied after the block), now
+    // otherwise.
+    CompressionStage stage;  // (on the thread's stack: 47 KB)
     auto compress = [&](std::size_t i) {
       const EquationOfState& eos = (*materials)[p.material[i]].eos;
-      if (eos.kind != EosKind::mie_gruneisen) {
+      if (eos.kind == EosKind::polynomial) {
         compression_update(p, i, eos, s);
         return;
       }
-      stage.add(p, s, i, eos.mg);
+      stage.add(p, s, i, eos);
     };
     constexpr std::size_t kOverlapLanes = 8;
     constexpr std::size_t kCandidateAhead = 64, kStageAhead = 16;  // software prefetch distances

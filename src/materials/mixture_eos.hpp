@@ -116,6 +116,11 @@ class MixtureEos {
   // (the compression step's predictor, its pressure and its stiffness), where pressure() and
   // stiffness() take one each.
   AffineInEnergy affine(double mu) const;
+  // affine() at n compressions at once, its coefficients into a, b, da and db (the compression
+  // stage's vectorised loop, forces.cpp): the look-up's cell and weights, then each constituent
+  // over all n, in loops that vectorise. The same numbers as affine() to rounding (the table's
+  // ends as weights of the cell's nodes; the compiler may contract differently).
+  void affine_batch(const double* mu, std::size_t n, double* a, double* b, double* da, double* db) const;
   // Eq 5.26: T = sum_k f_k T_k c_vk / c_v, with T_k = theta_k (T0 + X), for a mixture whose
   // reference state (mu = 0, u = U_s(0)) is at temperature T0.
   double temperature(double mu, double u, double T0) const;
