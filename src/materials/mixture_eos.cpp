@@ -203,11 +203,8 @@ double MixtureEos::isentrope_energy(double mu) const {
 double MixtureEos::temperature(double mu, double u, double T0) const {
   Lookup L;
   lookup(mu, L);
-  double Us = 0, W = 0;
-  for (int p = 0; p < n_; ++p) {
-    Us += f_[p] * L.us[p];
-    W += f_[p] * law_[p].specific_heat * L.th[p];
-  }
+  const Sums S = sums(L);
+  const double Us = S.Us, W = S.W;
   const double X = (u - Us) / W;  // = T0 (exp(sigma) - 1)
   // eq 5.26 with T_k = theta_k (T0 + X): T = (T0 + X) sum_k f_k c_vk theta_k / c_v
   return (T0 + X) * W / cv_;

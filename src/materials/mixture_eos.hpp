@@ -132,6 +132,12 @@ class MixtureEos {
     double th[max_parts], dth[max_parts], us[max_parts], dus[max_parts];
   };
   void lookup(double mu, Lookup& L) const;
+  // The look-up's mass-weighted sums: U_s = sum f_k u_sk, W = sum f_k c_vk theta_k, and their
+  // derivatives in mu.
+  struct Sums {
+    double Us, W, dUs, dW;
+  };
+  Sums sums(const Lookup& L) const;
 
   int n_ = 0;
   std::array<ConstituentLaw, max_parts> law_{};
@@ -176,16 +182,21 @@ inline void MixtureEos::lookup(double mu, Lookup& L) const {
   }
 }
 
+inline MixtureEos::Sums MixtureEos::sums(const Lookup& L) const {
+  Sums S{0, 0, 0, 0};
+  for (int p = 0; p < n_; ++p) {
+    S.Us += f_[p] * L.us[p];
+    S.W += f_[p] * law_[p].specific_heat * L.th[p];
+    S.dUs += f_[p] * L.dus[p];
+    S.dW += f_[p] * law_[p].specific_heat * L.dth[p];
+  }
+  return S;
+}
+
 inline void MixtureEos::split(double mu, double u, double* uk, double* duk) const {
   Lookup L;
   lookup(mu, L);
-  double Us = 0, W = 0, dUs = 0, dW = 0;
-  for (int p = 0; p < n_; ++p) {
-    Us += f_[p] * L.us[p];
-    W += f_[p] * law_[p].specific_heat * L.th[p];
-    dUs += f_[p] * L.dus[p];
-    dW += f_[p] * law_[p].specific_heat * L.dth[p];
-  }
+  const auto [Us, W, dUs, dW] = sums(L);
   const double X = (u - Us) / W;
   const double dX = -(dUs + X * dW) / W;
   for (int p = 0; p < n_; ++p) {
@@ -217,13 +228,7 @@ inline double MixtureEos::stiffness(double mu, double u) const {
 inline AffineInEnergy MixtureEos::affine(double mu) const {
   Lookup L;
   lookup(mu, L);
-  double Us = 0, W = 0, dUs = 0, dW = 0;
-  for (int p = 0; p < n_; ++p) {
-    Us += f_[p] * L.us[p];
-    W += f_[p] * law_[p].specific_heat * L.th[p];
-    dUs += f_[p] * L.dus[p];
-    dW += f_[p] * law_[p].specific_heat * L.dth[p];
-  }
+  const auto [Us, W, dUs, dW] = sums(L);
   // split()'s X = (u - U_s) / W = X0 + X1 u, and its dX/dmu = -(dU_s + X dW) / W = dX0 + dX1 u.
   const double X1 = 1.0 / W, X0 = -Us * X1;
   const double dX0 = -(dUs + X0 * dW) * X1, dX1 = -dW * X1 * X1;
