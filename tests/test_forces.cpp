@@ -586,14 +586,15 @@ TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
   EXPECT_GT(overlapping, 300u);  // dense enough: many blocks and vector tails
 }
 
-// compute_overlaps updates each Mie-Grueneisen particle's compression in a staged, vectorised
-// loop (CompressionStage), other laws one by one: each particle that is due (its volume changed,
-// or its energy changed since its last update) must get what compression_update gives it alone
-// (to a few units in the last place for the vectorised law, where the compiler may place its
-// fused multiply-adds differently: the same bits on the development host; exactly for the
-// others), and the rest must be left as they were;
-// with both affine laws, particles in compression and in tension, energies not zero, and (for
-// the staged law) two materials mixed, whose particles must each take their own law's numbers.
+// compute_overlaps updates each Mie-Grueneisen or STF mixture particle's compression in a
+// staged, vectorised loop (CompressionStage), the polynomial law's one by one: each particle that
+// is due (its volume changed, or its energy changed since its last update) must get what
+// compression_update gives it alone (to a few units in the last place for Mie-Grueneisen, where
+// the compiler may place its fused multiply-adds differently: the same bits on the development
+// host; to rounding for the mixture, whose coefficients come in a batch; exactly for the
+// polynomial law), and the rest must be left as they were;
+// with the three laws, particles in compression and in tension, energies not zero, and (for the
+// staged laws) two materials mixed, whose particles must each take their own law's numbers.
 // The pass on one thread and on two (other shares of the rows, other blocks, other stages) must
 // agree to the bit: no particle's rounding may depend on where it falls.
 TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {

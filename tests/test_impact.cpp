@@ -197,8 +197,8 @@ TEST(Impact, HowTheLoopsAreCutAmongTheThreadsChangesNoResult) {
 // The contact passes cut the rows into shares by the number of threads (ForceScratch::
 // pair_shares), and the shares into blocks: how many threads run must change nothing either.
 // One run on one thread and one on two are the same to the bit through contact, compression,
-// heating and failure. (Each Mie-Grueneisen compression update takes one vectorised loop
-// wherever it falls, CompressionStage: a particle updated on its own rounds differently.)
+// heating and failure. (Each Mie-Grueneisen or mixture compression update takes one vectorised
+// loop wherever it falls, CompressionStage: a particle updated on its own rounds differently.)
 TEST(Impact, TheNumberOfThreadsChangesNoResult) {
   if (omp_get_max_threads() < 2) GTEST_SKIP() << "needs two OpenMP threads";
   const int threads = omp_get_max_threads();

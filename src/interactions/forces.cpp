@@ -224,29 +224,26 @@ struct CompressionStage {
     for (std::size_t c = n; c < padded; ++c) {
       V[c] = V[0]; V_prev[c] = V_prev[0]; V_ref[c] = V_ref[0]; mass[c] = mass[0]; P0[c] = P0[0]; U0[c] = U0[0];
     }
+    // The steps, with law_at(c, mu) the staged particle c's law at its compression mu.
+    auto steps = [&](const auto& law_at) {
+#pragma omp simd simdlen(8)
+      for (std::size_t c = 0; c < padded; ++c) {
+        const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
+                                                   [&](double mu) { return law_at(c, mu); });
+        U[c] = r.U;
+        P[c] = r.P;
+        stiffness[c] = r.stiffness;
+      }
+    };
     if (law->kind == EosKind::mixture) {
       // the law's coefficients first (its table look-ups over the stage), then the steps
 #pragma omp simd simdlen(8)
       for (std::size_t c = 0; c < padded; ++c) mu[c] = V_ref[c] / V[c] - 1.0;
       law->mixture.affine_batch(mu, padded, a, b, da, db);
-#pragma omp simd simdlen(8)
-      for (std::size_t c = 0; c < padded; ++c) {
-        const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
-                                                   [&](double) { return AffineLawAt{{a[c], b[c], da[c], db[c]}}; });
-        U[c] = r.U;
-        P[c] = r.P;
-        stiffness[c] = r.stiffness;
-      }
+      steps([&](std::size_t c, double) { return AffineLawAt{{a[c], b[c], da[c], db[c]}}; });
     } else {
       const MieGruneisen L = law->mg;  // (a local copy: loads through a pointer do not vectorise)
-#pragma omp simd simdlen(8)
-      for (std::size_t c = 0; c < padded; ++c) {
-        const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
-                                                   [&](double mu) { return AffineLawAt{L.affine(mu)}; });
-        U[c] = r.U;
-        P[c] = r.P;
-        stiffness[c] = r.stiffness;
-      }
+      steps([&](std::size_t, double mu) { return AffineLawAt{L.affine(mu)}; });
     }
     for (std::size_t c = 0; c < n; ++c) {
       const std::size_t i = static_cast<std::size_t>(index[c]);
