@@ -96,26 +96,6 @@ MixtureEos::MixtureEos(const std::vector<ConstituentLaw>& parts, const std::vect
   }
 }
 
-namespace {
-// affine()'s constituent law over a chunk, with the law's form chosen once for the chunk.
-template <class Law>
-void add_constituent(const Law law, std::size_t n, const double* mu, double phi, double c, const double* th,
-                     const double* dth, const double* us, const double* dus, const double* X0, const double* X1,
-                     const double* dX0, const double* dX1, double* a, double* b, double* da, double* db) {
-#pragma omp simd
-  for (std::size_t q = 0; q < n; ++q) {
-    const double uk0 = us[q] + c * th[q] * X0[q], uk1 = c * th[q] * X1[q];
-    const double dk0 = dus[q] + c * (dth[q] * X0[q] + th[q] * dX0[q]);
-    const double dk1 = c * (dth[q] * X1[q] + th[q] * dX1[q]);
-    const AffineInEnergy k = law.affine(mu[q]);
-    a[q] += phi * (k.a + k.b * uk0);
-    b[q] += phi * k.b * uk1;
-    da[q] += phi * (k.da + k.db * uk0 + k.b * dk0);
-    db[q] += phi * (k.db * uk1 + k.b * dk1);
-  }
-}
-}  // namespace
-
 void MixtureEos::affine_batch(const double* mu, std::size_t n, double* a, double* b, double* da, double* db) const {
   constexpr std::size_t kChunk = 16;
   const int stride = 4 * max_parts;
@@ -124,29 +104,16 @@ void MixtureEos::affine_batch(const double* mu, std::size_t n, double* a, double
   for (std::size_t c0 = 0; c0 < n; c0 += kChunk) {
     const std::size_t m = std::min(kChunk, n - c0);
     const double* x_mu = mu + c0;
-    alignas(64) std::int32_t cell[kChunk];
-    // the look-up's weights: value = wy0 y0 + wd0 d0 + wy1 y1 + wd1 d1 of the cell's two nodes,
-    // derivative = gy (y0 - y1) + gd0 d0 + gd1 d1; beyond the table, linear from its end node
+    alignas(64) std::int32_t cell[kChunk];  // (the chunk's CellWeights, one array per field)
     alignas(64) double wy0[kChunk], wd0[kChunk], wy1[kChunk], wd1[kChunk], gy[kChunk], gd0[kChunk], gd1[kChunk];
 #pragma omp simd
     for (std::size_t q = 0; q < m; ++q) {
-      const double x = x_mu[q] * inv_h + k0;
-      const bool inside = x >= 0.0 && x <= nodes - 1;  // (false for NaN, as in lookup())
-      const bool above = x > 0.0;
-      int k = static_cast<int>(inside ? x : 0.0);
-      k = k > nodes - 2 ? nodes - 2 : k;
-      const double s = x - k, s2 = s * s, s3 = s2 * s;
-      const int end = above ? nodes - 1 : 0;
-      const double dmu = x_mu[q] - (end - k0) * h;
-      cell[q] = inside ? k : (above ? nodes - 2 : 0);
-      wy0[q] = inside ? 2 * s3 - 3 * s2 + 1 : (above ? 0.0 : 1.0);
-      wd0[q] = inside ? (s3 - 2 * s2 + s) * h : (above ? 0.0 : dmu);
-      wy1[q] = inside ? -2 * s3 + 3 * s2 : (above ? 1.0 : 0.0);
-      wd1[q] = inside ? (s3 - s2) * h : (above ? dmu : 0.0);
-      gy[q] = inside ? (6 * s2 - 6 * s) * inv_h : 0.0;
-      gd0[q] = inside ? 3 * s2 - 4 * s + 1 : (above ? 0.0 : 1.0);
-      gd1[q] = inside ? 3 * s2 - 2 * s : (above ? 1.0 : 0.0);
+      const CellWeights w = cell_weights(x_mu[q], nodes, k0, h, inv_h);
+      cell[q] = w.cell;
+      wy0[q] = w.wy0; wd0[q] = w.wd0; wy1[q] = w.wy1; wd1[q] = w.wd1;
+      gy[q] = w.gy; gd0[q] = w.gd0; gd1[q] = w.gd1;
     }
+    // each constituent's look-up, and the sums of sums()
     alignas(64) double th[max_parts][kChunk], dth[max_parts][kChunk], us[max_parts][kChunk], dus[max_parts][kChunk];
     alignas(64) double Us[kChunk] = {}, W[kChunk] = {}, dUs[kChunk] = {}, dW[kChunk] = {};
     for (int p = 0; p < n_; ++p) {
@@ -154,40 +121,43 @@ void MixtureEos::affine_batch(const double* mu, std::size_t n, double* a, double
       const double* t = table_.data();
 #pragma omp simd
       for (std::size_t q = 0; q < m; ++q) {
+        const CellWeights w{cell[q], wy0[q], wd0[q], wy1[q], wd1[q], gy[q], gd0[q], gd1[q]};
         const std::int32_t j = cell[q] * stride + 4 * p, j1 = j + stride;  // (indices: gathers)
-        const double y0 = t[j], d0 = t[j + 1], y1 = t[j1], d1 = t[j1 + 1];
-        const double v0 = t[j + 2], e0 = t[j + 3], v1 = t[j1 + 2], e1 = t[j1 + 3];
-        th[p][q] = wy0[q] * y0 + wd0[q] * d0 + wy1[q] * y1 + wd1[q] * d1;
-        dth[p][q] = gy[q] * (y0 - y1) + gd0[q] * d0 + gd1[q] * d1;
-        us[p][q] = wy0[q] * v0 + wd0[q] * e0 + wy1[q] * v1 + wd1[q] * e1;
-        dus[p][q] = gy[q] * (v0 - v1) + gd0[q] * e0 + gd1[q] * e1;
+        interpolate(w, t[j], t[j + 1], t[j1], t[j1 + 1], th[p][q], dth[p][q]);
+        interpolate(w, t[j + 2], t[j + 3], t[j1 + 2], t[j1 + 3], us[p][q], dus[p][q]);
         Us[q] += f * us[p][q];
         W[q] += fc * th[p][q];
         dUs[q] += f * dus[p][q];
         dW[q] += fc * dth[p][q];
       }
     }
-    alignas(64) double X0[kChunk], X1[kChunk], dX0[kChunk], dX1[kChunk];
+    alignas(64) double X0[kChunk], X1[kChunk], dX0[kChunk], dX1[kChunk];  // (the SplitCoefficients)
+#pragma omp simd
+    for (std::size_t q = 0; q < m; ++q) {
+      const SplitCoefficients x = split_coefficients({Us[q], W[q], dUs[q], dW[q]});
+      X0[q] = x.X0; X1[q] = x.X1; dX0[q] = x.dX0; dX1[q] = x.dX1;
+    }
+    // each constituent's share, its law's form chosen once for the chunk
     double* ra = a + c0;
     double* rb = b + c0;
     double* rda = da + c0;
     double* rdb = db + c0;
-#pragma omp simd
-    for (std::size_t q = 0; q < m; ++q) {
-      X1[q] = 1.0 / W[q];
-      X0[q] = -Us[q] * X1[q];
-      dX0[q] = -(dUs[q] + X0[q] * dW[q]) * X1[q];
-      dX1[q] = -dW[q] * X1[q] * X1[q];
-      ra[q] = rb[q] = rda[q] = rdb[q] = 0.0;
-    }
+    for (std::size_t q = 0; q < m; ++q) ra[q] = rb[q] = rda[q] = rdb[q] = 0.0;
     for (int p = 0; p < n_; ++p) {
-      const ConstituentLaw& L = law_[p];
-      if (L.form == ConstituentLaw::Form::polynomial)
-        add_constituent(L.poly, m, x_mu, phi_[p], L.specific_heat, th[p], dth[p], us[p], dus[p], X0, X1, dX0, dX1, ra,
-                        rb, rda, rdb);
+      const double phi = phi_[p], c = law_[p].specific_heat;
+      auto add = [&](const auto law) {
+#pragma omp simd
+        for (std::size_t q = 0; q < m; ++q) {
+          AffineInEnergy r{ra[q], rb[q], rda[q], rdb[q]};
+          add_share(r, law.affine(x_mu[q]), phi, c, th[p][q], dth[p][q], us[p][q], dus[p][q],
+                    {X0[q], X1[q], dX0[q], dX1[q]});
+          ra[q] = r.a; rb[q] = r.b; rda[q] = r.da; rdb[q] = r.db;
+        }
+      };
+      if (law_[p].form == ConstituentLaw::Form::polynomial)
+        add(law_[p].poly);
       else
-        add_constituent(L.mg, m, x_mu, phi_[p], L.specific_heat, th[p], dth[p], us[p], dus[p], X0, X1, dX0, dX1, ra,
-                        rb, rda, rdb);
+        add(law_[p].mg);
     }
   }
 }

@@ -138,6 +138,30 @@ class MixtureEos {
     double Us, W, dUs, dW;
   };
   Sums sums(const Lookup& L) const;
+  // The look-up's cell at mu and its weights: a tabulated quantity's value is
+  // wy0 y0 + wd0 d0 + wy1 y1 + wd1 d1 and its derivative in mu gy (y0 - y1) + gd0 d0 + gd1 d1, from
+  // the cell's two nodes (each a value y and a derivative d): cubic Hermite inside the table,
+  // linear from its nearest end node beyond it (and for NaN). Without branches, so that
+  // affine_batch vectorises over it; the table's dimensions are arguments for the same reason.
+  struct CellWeights {
+    int cell;
+    double wy0, wd0, wy1, wd1, gy, gd0, gd1;
+  };
+  static CellWeights cell_weights(double mu, int nodes, int k0, double h, double inv_h);
+  // One tabulated quantity at a cell's weights: its value and its derivative in mu.
+  static void interpolate(const CellWeights& w, double y0, double d0, double y1, double d1, double& value,
+                          double& slope);
+  // split()'s X = (u - U_s) / W in affine form, X0 + X1 u, and its dX/dmu = -(dU_s + X dW) / W,
+  // dX0 + dX1 u.
+  struct SplitCoefficients {
+    double X0, X1, dX0, dX1;
+  };
+  static SplitCoefficients split_coefficients(const Sums& S);
+  // One constituent's share of the mixture's affine form (eq 5.19), added to r: its law k at mu,
+  // its volume fraction phi and specific heat c, its look-up (theta, u_s and their derivatives)
+  // and the split's coefficients x.
+  static void add_share(AffineInEnergy& r, const AffineInEnergy& k, double phi, double c, double th, double dth,
+                        double us, double dus, const SplitCoefficients& x);
 
   int n_ = 0;
   std::array<ConstituentLaw, max_parts> law_{};
@@ -150,35 +174,42 @@ class MixtureEos {
 };
 
 // ---------------------------------------------------------------------------------------------
-inline void MixtureEos::lookup(double mu, Lookup& L) const {
-  const double x = mu * inv_h_ + k0_;
-  const int stride = 4 * max_parts;
-  if (!(x >= 0.0) || !(x <= nodes_ - 1)) {  // outside the table (or NaN): linear from the nearest end
-    const int k = x > 0.0 ? nodes_ - 1 : 0;
-    const double dmu = mu - (k - k0_) * h_;
-    const double* t = &table_[static_cast<std::size_t>(k) * stride];
-    for (int p = 0; p < n_; ++p) {
-      L.th[p] = t[4 * p] + t[4 * p + 1] * dmu;
-      L.dth[p] = t[4 * p + 1];
-      L.us[p] = t[4 * p + 2] + t[4 * p + 3] * dmu;
-      L.dus[p] = t[4 * p + 3];
-    }
-    return;
-  }
-  int k = static_cast<int>(x);
-  if (k > nodes_ - 2) k = nodes_ - 2;
+[[gnu::always_inline]] inline MixtureEos::CellWeights MixtureEos::cell_weights(double mu, int nodes, int k0, double h,
+                                                                               double inv_h) {
+  const double x = mu * inv_h + k0;
+  const bool inside = x >= 0.0 && x <= nodes - 1;  // (false for NaN)
+  const bool above = x > 0.0;
+  int k = static_cast<int>(inside ? x : 0.0);
+  k = k > nodes - 2 ? nodes - 2 : k;
   const double s = x - k, s2 = s * s, s3 = s2 * s;
-  const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
-  const double g00 = (6 * s2 - 6 * s) * inv_h_, g10 = 3 * s2 - 4 * s + 1, g11 = 3 * s2 - 2 * s;
-  const double* t0 = &table_[static_cast<std::size_t>(k) * stride];
+  const int end = above ? nodes - 1 : 0;  // beyond the table: the nearest end node
+  const double dmu = mu - (end - k0) * h;
+  CellWeights w;
+  w.cell = inside ? k : (above ? nodes - 2 : 0);
+  w.wy0 = inside ? 2 * s3 - 3 * s2 + 1 : (above ? 0.0 : 1.0);
+  w.wd0 = inside ? (s3 - 2 * s2 + s) * h : (above ? 0.0 : dmu);
+  w.wy1 = inside ? -2 * s3 + 3 * s2 : (above ? 1.0 : 0.0);
+  w.wd1 = inside ? (s3 - s2) * h : (above ? dmu : 0.0);
+  w.gy = inside ? (6 * s2 - 6 * s) * inv_h : 0.0;
+  w.gd0 = inside ? 3 * s2 - 4 * s + 1 : (above ? 0.0 : 1.0);
+  w.gd1 = inside ? 3 * s2 - 2 * s : (above ? 1.0 : 0.0);
+  return w;
+}
+
+[[gnu::always_inline]] inline void MixtureEos::interpolate(const CellWeights& w, double y0, double d0, double y1,
+                                                           double d1, double& value, double& slope) {
+  value = w.wy0 * y0 + w.wd0 * d0 + w.wy1 * y1 + w.wd1 * d1;
+  slope = w.gy * (y0 - y1) + w.gd0 * d0 + w.gd1 * d1;
+}
+
+inline void MixtureEos::lookup(double mu, Lookup& L) const {
+  const int stride = 4 * max_parts;
+  const CellWeights w = cell_weights(mu, nodes_, k0_, h_, inv_h_);
+  const double* t0 = &table_[static_cast<std::size_t>(w.cell) * stride];
   const double* t1 = t0 + stride;
   for (int p = 0; p < n_; ++p) {
-    const double y0 = t0[4 * p], d0 = t0[4 * p + 1], y1 = t1[4 * p], d1 = t1[4 * p + 1];
-    L.th[p] = h00 * y0 + h10 * h_ * d0 + h01 * y1 + h11 * h_ * d1;
-    L.dth[p] = g00 * (y0 - y1) + g10 * d0 + g11 * d1;
-    const double v0 = t0[4 * p + 2], e0 = t0[4 * p + 3], v1 = t1[4 * p + 2], e1 = t1[4 * p + 3];
-    L.us[p] = h00 * v0 + h10 * h_ * e0 + h01 * v1 + h11 * h_ * e1;
-    L.dus[p] = g00 * (v0 - v1) + g10 * e0 + g11 * e1;
+    interpolate(w, t0[4 * p], t0[4 * p + 1], t1[4 * p], t1[4 * p + 1], L.th[p], L.dth[p]);
+    interpolate(w, t0[4 * p + 2], t0[4 * p + 3], t1[4 * p + 2], t1[4 * p + 3], L.us[p], L.dus[p]);
   }
 }
 
@@ -225,25 +256,33 @@ inline double MixtureEos::stiffness(double mu, double u) const {
   return K;
 }
 
+[[gnu::always_inline]] inline MixtureEos::SplitCoefficients MixtureEos::split_coefficients(const Sums& S) {
+  SplitCoefficients x;
+  x.X1 = 1.0 / S.W;
+  x.X0 = -S.Us * x.X1;
+  x.dX0 = -(S.dUs + x.X0 * S.dW) * x.X1;
+  x.dX1 = -S.dW * x.X1 * x.X1;
+  return x;
+}
+
+[[gnu::always_inline]] inline void MixtureEos::add_share(AffineInEnergy& r, const AffineInEnergy& k, double phi,
+                                                         double c, double th, double dth, double us, double dus,
+                                                         const SplitCoefficients& x) {
+  const double uk0 = us + c * th * x.X0, uk1 = c * th * x.X1;                   // u_k = uk0 + uk1 u
+  const double dk0 = dus + c * (dth * x.X0 + th * x.dX0), dk1 = c * (dth * x.X1 + th * x.dX1);  // du_k/dmu
+  r.a += phi * (k.a + k.b * uk0);
+  r.b += phi * k.b * uk1;
+  r.da += phi * (k.da + k.db * uk0 + k.b * dk0);  // stiffness(): da_k + db_k u_k + b_k du_k/dmu
+  r.db += phi * (k.db * uk1 + k.b * dk1);
+}
+
 inline AffineInEnergy MixtureEos::affine(double mu) const {
   Lookup L;
   lookup(mu, L);
-  const auto [Us, W, dUs, dW] = sums(L);
-  // split()'s X = (u - U_s) / W = X0 + X1 u, and its dX/dmu = -(dU_s + X dW) / W = dX0 + dX1 u.
-  const double X1 = 1.0 / W, X0 = -Us * X1;
-  const double dX0 = -(dUs + X0 * dW) * X1, dX1 = -dW * X1 * X1;
+  const SplitCoefficients x = split_coefficients(sums(L));
   AffineInEnergy r{0, 0, 0, 0};
-  for (int p = 0; p < n_; ++p) {
-    const double c = law_[p].specific_heat;
-    const double uk0 = L.us[p] + c * L.th[p] * X0, uk1 = c * L.th[p] * X1;  // u_k = uk0 + uk1 u
-    const double dk0 = L.dus[p] + c * (L.dth[p] * X0 + L.th[p] * dX0);     // du_k/dmu = dk0 + dk1 u
-    const double dk1 = c * (L.dth[p] * X1 + L.th[p] * dX1);
-    const AffineInEnergy k = law_[p].affine(mu);
-    r.a += phi_[p] * (k.a + k.b * uk0);
-    r.b += phi_[p] * k.b * uk1;
-    r.da += phi_[p] * (k.da + k.db * uk0 + k.b * dk0);  // stiffness(): da_k + db_k u_k + b_k du_k/dmu
-    r.db += phi_[p] * (k.db * uk1 + k.b * dk1);
-  }
+  for (int p = 0; p < n_; ++p)
+    add_share(r, law_[p].affine(mu), phi_[p], law_[p].specific_heat, L.th[p], L.dth[p], L.us[p], L.dus[p], x);
   return r;
 }
 
