@@ -118,8 +118,9 @@ class MixtureEos {
   AffineInEnergy affine(double mu) const;
   // affine() at n compressions at once, its coefficients into a, b, da and db (the compression
   // stage's vectorised loop, forces.cpp): the look-up's cell and weights, then each constituent
-  // over all n, in loops that vectorise. The same numbers as affine() to rounding (the table's
-  // ends as weights of the cell's nodes; the compiler may contract differently).
+  // over all n, in loops that vectorise, with affine()'s own arithmetic (cell_weights,
+  // interpolate, split_coefficients, add_share). The same numbers as affine() to rounding: the
+  // compiler may place its fused multiply-adds differently in the vector loops.
   void affine_batch(const double* mu, std::size_t n, double* a, double* b, double* da, double* db) const;
   // Eq 5.26: T = sum_k f_k T_k c_vk / c_v, with T_k = theta_k (T0 + X), for a mixture whose
   // reference state (mu = 0, u = U_s(0)) is at temperature T0.
