@@ -74,6 +74,6 @@ class BinaryReader {
 };
 
 // 2: no per-bar energies; 3: no per-bar damage (BondTable::damage_of)
-inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '3'};
+inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '4'};
 
 }  // namespace weft

@@ -18,6 +18,7 @@
 #include "io/output_files.hpp"
 #include "io/vtk_writer.hpp"
 #include "solver/simulation.hpp"
+#include "solver/stop_rule.hpp"
 
 namespace weft {
 
@@ -28,10 +29,12 @@ using clock_type = std::chrono::steady_clock;
 struct RunState {
   std::string history;
   EnergyLedger e0;
-  double E0 = 0, v_impact = 0, next_history = 0, next_checkpoint = 0, clear_since = -1;
+  double E0 = 0, v_impact = 0, next_history = 0, next_checkpoint = 0;
   double max_energy_error = 0, wall_before = 0;
   std::string outcome = "in_contact_at_end", decided_by = "end time reached";
   int threads = 1;
+  StopRuleState stop;
+  std::string decision;  // the deciding clause and what it tested (StopRule::evidence), as JSON text
 };
 
 std::string history_header() {
@@ -60,11 +63,12 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
   w.put_str(s.source);
   w.put_str(st.history);
   put_ledger(w, st.e0);
-  for (double v : {st.E0, st.v_impact, st.next_history, st.next_checkpoint, st.clear_since, st.max_energy_error, wall})
-    w.put(v);
+  for (double v : {st.E0, st.v_impact, st.next_history, st.next_checkpoint, st.max_energy_error, wall}) w.put(v);
   w.put_str(st.outcome);
   w.put_str(st.decided_by);
   w.put(st.threads);
+  w.put(st.stop);
+  w.put_str(st.decision);
   w.put(sim.counters());
   sim.particles.for_each_field([&](auto& v) { w.put_vec(v); });
   w.put<std::uint64_t>(sim.bodies.size());
@@ -83,19 +87,9 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
                            resumed ? sim.time() : -1.0);
   if (!resumed) snapshots.maybe_write(sim);  // t = 0, then every interval (docs/visualisation.md)
   const double J = units::energy_to_joule;
-  const double bottom_depth = sim.weave.top_z - sim.weave.bottom_z;  // stack thickness
-  const double clear_time = 5.0;  // us without contact on the nose, past the fabric: perforated
-  // Clear also means carrying only a fragment that no longer slows it: with friction a punched-out
-  // plug of fabric can ride on the projectile's face indefinitely. Its axial force then changes the
-  // velocity by less than this fraction over clear_time ("its velocity has stopped changing",
-  // model.md "Residual velocity").
-  const double steady_fraction = 1e-3;
-  auto clear_of_fabric = [&](double v) {
-    if (!sim.projectile_pushing()) return true;
-    const auto& b = sim.bodies[0];
-    const double a = dot(b.force, sim.initial_direction()) / b.mass;
-    return std::abs(a) * clear_time < steady_fraction * std::abs(v);
-  };
+  // The nose has passed the stack once it is its thickness plus the standoff past its start.
+  StopRule stop_rule(sim.weave.top_z - sim.weave.bottom_z + s.projectile.standoff_cm);
+  stop_rule.state = st.stop;
   std::string failure;
   auto last_progress = clock_type::now();
   const auto progress_every = std::chrono::milliseconds(opt.progress_tty ? 500 : 5000);
@@ -105,8 +99,8 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   double checkpoint_seconds = 0;
 
   // Whether anything reads the particles after the coming step (Simulation::StepEnd): a history
-  // row, a snapshot, a checkpoint, the end, or a stop. A perforation is decided by a time already
-  // known; a stop by the velocity after the step, so steps end observed once the last step's
+  // row, a snapshot, a checkpoint, the end, the stop rule's look at the fabric ahead, or a stop.
+  // A stop is decided by the velocity after the step, so steps end observed once the last step's
   // change of velocity, eight times over, would reach zero (a stop found after a step that did
   // not end observed takes one more step, which does: finishing).
   double v_last = sim.projectile_axial_velocity();  // before the last step
@@ -116,9 +110,9 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
     if (!opt.fuse_steps || opt.before_step || finishing) return true;
     if (t_next >= s.run.end_time_us || t_next >= st.next_history - 1e-12 || snapshots.due(t_next)) return true;
     if (checkpoints && t_next >= st.next_checkpoint - 1e-12) return true;
+    if (stop_rule.wants_look(t_next)) return true;
     if (!s.run.stop_when_decided) return false;
-    if (v_now + 8.0 * std::min(0.0, v_now - v_last) <= 0) return true;
-    return st.clear_since >= 0 && t_next - st.clear_since >= clear_time - 1e-9;
+    return v_now + 8.0 * std::min(0.0, v_now - v_last) <= 0;
   };
 
   try {
@@ -154,29 +148,20 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
       if (v <= 0) {
         st.outcome = "stopped";
         st.decided_by = fmt::format("projectile stopped at t = {:.3f} us", sim.time());
+        st.decision = stop_rule.evidence(sim, "stopped").dump();
         if (s.run.stop_when_decided) {
           if (!sim.drift_pending()) break;
           finishing = true;  // (one more step, which ends observed)
           continue;
         }
       }
-      const bool past = sim.projectile_nose_depth() > bottom_depth + s.projectile.standoff_cm;
-      if (past && clear_of_fabric(v)) {
-        if (st.clear_since < 0) st.clear_since = sim.time();
-        if (sim.time() - st.clear_since >= clear_time) {
-          st.outcome = "perforated";
-          st.decided_by = fmt::format("nose clear of the fabric (or carrying only a fragment that changes the velocity by "
-                                      "< {:.1f} % per {:.1f} us) for {:.1f} us after passing it, t = {:.3f} us",
-                                      100 * steady_fraction, clear_time, clear_time, sim.time());
-          if (s.run.stop_when_decided) {
-            if (!sim.drift_pending()) break;
-            finishing = true;
-            continue;
-          }
-        }
-      } else {
-        st.clear_since = -1;
+      if (stop_rule.after_step(sim, observed) && st.outcome == "in_contact_at_end") {
+        st.outcome = "perforated";
+        st.decided_by = stop_rule.perforation_reason();
+        st.decision = stop_rule.evidence(sim, "perforated").dump();
+        if (s.run.stop_when_decided) break;  // (a look happens only after a step that ended observed)
       }
+      st.stop = stop_rule.state;
       snapshots.maybe_write(sim);
       if (checkpoints && sim.time() >= st.next_checkpoint - 1e-12) {
         const auto c0 = clock_type::now();
@@ -207,10 +192,18 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   const double E0 = st.E0;
   double v = sim.projectile_axial_velocity();
   if (failure.empty() && st.outcome == "in_contact_at_end") {
-    const bool past = sim.projectile_nose_depth() > bottom_depth + s.projectile.standoff_cm;
-    if (v <= 0) st.outcome = "stopped";
-    else if (past && clear_of_fabric(v)) { st.outcome = "perforated"; st.decided_by = "nose clear of the fabric at the end time"; }
+    if (v <= 0) {
+      st.outcome = "stopped";
+      st.decision = stop_rule.evidence(sim, "stopped").dump();
+    } else if (stop_rule.perforated_at_end(sim)) {
+      st.outcome = "perforated";
+      st.decided_by = "at the end time: " + stop_rule.perforation_reason();
+      st.decision = stop_rule.evidence(sim, "perforated_at_end").dump();
+    } else {
+      st.decision = stop_rule.evidence(sim, "end_time").dump();
+    }
   }
+  st.stop = stop_rule.state;
   const double vr = st.outcome == "stopped" ? 0.0 : std::max(0.0, v);
   const double final_total = e.total();
   nlohmann::json out;
@@ -222,6 +215,8 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["projectile_axial_velocity_end_m_s"] = v * units::cm_us_to_m_s;
   out["outcome"] = failure.empty() ? st.outcome : "incomplete";
   out["outcome_reason"] = failure.empty() ? st.decided_by : failure;
+  // the clause that decided the outcome and the quantities it tested (docs/outputs.md)
+  if (failure.empty() && !st.decision.empty()) out["outcome_decision"] = nlohmann::json::parse(st.decision);
   out["projectile_mass_g"] = sim.bodies[0].mass;
   out["layers"] = s.fabric.layers;
   out["physical_layers"] = s.fabric.layers * s.fabric.multilayer_as_one;
@@ -391,12 +386,13 @@ std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const Ru
   s.source = source;
   st.history = r.get_str();
   st.e0 = r.get<EnergyLedger>();
-  for (double* v : {&st.E0, &st.v_impact, &st.next_history, &st.next_checkpoint, &st.clear_since, &st.max_energy_error,
-                    &st.wall_before})
+  for (double* v : {&st.E0, &st.v_impact, &st.next_history, &st.next_checkpoint, &st.max_energy_error, &st.wall_before})
     *v = r.get<double>();
   st.outcome = r.get_str();
   st.decided_by = r.get_str();
   st.threads = r.get<int>();
+  st.stop = r.get<StopRuleState>();
+  st.decision = r.get_str();
   if (opt.threads > 0) st.threads = opt.threads;
   if (opt.end_time_us > 0) {
     if (st.outcome != "in_contact_at_end")

@@ -263,18 +263,6 @@ void Simulation::initialize() {
   for (const auto& b : bodies) {
     if (b.count) direction_ = b.velocity / std::max(norm(b.velocity), 1e-300);
   }
-  // The leading quarter of each body along its direction of flight: contact there means the
-  // projectile is still pushing fabric (yarns sliding along its side touch only the rest).
-  leading_.assign(n, 0);
-  for (const auto& b : bodies) {
-    double smin = 1e300, smax = -1e300;
-    for (std::size_t i = b.first; i < b.first + b.count; ++i) {
-      const double sp = dot(particles.position(i) - b.position, direction_);
-      smin = std::min(smin, sp); smax = std::max(smax, sp);
-    }
-    for (std::size_t i = b.first; i < b.first + b.count; ++i)
-      leading_[i] = dot(particles.position(i) - b.position, direction_) >= smax - 0.25 * (smax - smin) ? 1 : 0;
-  }
   // Domain for the "particle escaped" check: ten times the initial extent around its centre.
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (std::size_t i = 0; i < n; ++i) {
@@ -345,23 +333,18 @@ void Simulation::compute_forces(PhaseClock* clock) {
   if (clock) clock->lap(PhaseTimes::contacts);
   // Rigid bodies: sum their particles' forces and torques.
   c_.projectile_contacts = 0;
-  c_.leading_contacts = 0;
   for (auto& b : bodies) {
     Vec3 F{}, T{};
-    int contacts = 0, leading = 0;
+    int contacts = 0;
     for (std::size_t i = b.first; i < b.first + b.count; ++i) {
       const Vec3 f{p.fx[i], p.fy[i], p.fz[i]};
       F += f;
       T += cross(p.position(i) - b.position, f) + Vec3{p.tx[i], p.ty[i], p.tz[i]};
-      if (f.x != 0 || f.y != 0 || f.z != 0) {
-        ++contacts;
-        leading += leading_[i];
-      }
+      contacts += (f.x != 0 || f.y != 0 || f.z != 0) ? 1 : 0;
     }
     b.force = F;
     b.torque = T;
     c_.projectile_contacts += contacts;
-    c_.leading_contacts += leading;
   }
   if (clock) clock->lap(PhaseTimes::bodies);
 }

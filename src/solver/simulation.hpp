@@ -47,7 +47,6 @@ struct SimulationCounters {
   double time = 0, dt = 0, fixed_dt = 0;
   long steps = 0;
   int projectile_contacts = 0;
-  int leading_contacts = 0;  // of those, on the leading quarter of the projectile
   double dissipated_damage = 0, dissipated_viscous = 0, dissipated_friction = 0;
 };
 
@@ -138,8 +137,6 @@ class Simulation {
   double projectile_axial_velocity() const;
   double projectile_nose_depth() const;  // how far the nose is past its initial position, cm
   bool projectile_in_contact() const { return c_.projectile_contacts > 0; }
-  // Contact on the projectile's leading quarter (along its flight): it still pushes fabric.
-  bool projectile_pushing() const { return c_.leading_contacts > 0; }
   // Cheap per-step health signals: positions finite after the last drift, and the translational
   // kinetic energy (particles and bodies) after the last kick.
   bool state_finite() const { return state_finite_; }
@@ -189,7 +186,6 @@ class Simulation {
   // particles come last, and a body carries its particles: a third of the benchmark patch's).
   std::size_t mobile_end_ = 0, fabric_end_ = 0;
   std::vector<double> melt_temperature_;  // per material, set by update_damage (+inf: melt failure off)
-  std::vector<std::uint8_t> leading_;  // projectile particles on the leading quarter
   // The cuts of the integrator's, the damage and the heat loops among the threads, by their
   // measured speeds (ThreadSplit: they change no result), and the per-grain partial sums of
   // those loops' sums.
