@@ -183,9 +183,9 @@ int cmd_bench_checkpoint(const std::string& run_dir, int threads, int steps, int
 }  // namespace
 
 // The side of the benchmark's patch: 7.4 cm gives 165,557 particles, the size of the LAMMPS peer
-// sheet (bench/lammps_sheet.in, 164,857 atoms) that issue 7 compares weft with, and of the full
-// FSP case (157,085). Until session 25 the default was 2.5 cm (26,957 particles, a third of them
-// the projectile's, which cost little per particle: docs/performance.md, session 25).
+// sheet that bench/compare_lammps.sh compares weft with (bench/lammps_sheet.in, 164,857 atoms), and
+// of the full FSP case (157,085). A smaller patch flatters the per-particle figure: a third of a
+// 2.5 cm patch's 26,957 particles are the projectile's, which cost little (docs/performance.md).
 constexpr double kBenchSizeCm = 7.4;
 
 Registered register_bench(CLI::App& app) {

@@ -11,10 +11,10 @@
 // before main, so the executable sets it and runs itself again (once: the marker below stays in
 // the environment, also for the child runs of sweeps and V50 searches).
 //
-// Measured on the 2-core VM (docs/performance.md, "Huge pages"). Replacing operator new with
-// 2 MiB-aligned blocks per array instead was slower: every array then started at the same
-// offset within its page, and the contact pass's 22 gathered arrays contended for the same
-// cache sets.
+// Why the tunable and not an operator new that gives each large array its own 2 MiB-aligned
+// block: every array would then start at the same offset within its page, and the arrays that
+// contact pass 2 gathers from would contend for the same cache sets; glibc's heap places them at
+// staggered offsets (docs/performance.md, "Rules of thumb").
 #include "huge_pages.hpp"
 
 #include <unistd.h>

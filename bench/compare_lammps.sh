@@ -6,14 +6,14 @@
 # weft runs under the caller's OpenMP wait policy (bench/scaling.sh says why).
 #   bash bench/compare_lammps.sh [THREADS=2] [STEPS=300] [ROUNDS=1] [SIZE_CM=7.4]
 # SIZE_CM is the side of weft's patch (`weft bench --size-cm`). 7.4, the default and weft bench's,
-# is the LAMMPS sheet's size (165,557 particles against its 164,857 atoms); 2.5 was the default
-# until session 25 (26,957 particles, a third of them the projectile's, which cost little: that
-# flatters weft, docs/performance.md).
+# is the LAMMPS sheet's size (165,557 particles against its 164,857 atoms); a smaller patch, such
+# as 2.5 cm (26,957 particles, a third of them the projectile's, which cost little), flatters weft
+# (docs/performance.md).
 # With ROUNDS > 1 both run that many times, alternating, and the median ratio and the range are
 # printed last: on a shared VM one pair can be off by a factor of two within minutes
-# (docs/performance.md, "A slow day"). First it prints what weft_machine_probe measures of the
-# machine (stream bandwidth, cache-resident passes on one and two threads, a cache line's round
-# trip between two CPUs), where that is built next to weft.
+# (docs/performance.md, "Reading a timing on the shared VM"). First it prints what
+# weft_machine_probe measures of the machine (stream bandwidth, cache-resident passes on one and
+# two threads, a cache line's round trip between two CPUs), where that is built next to weft.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(dirname "$here")"
@@ -22,7 +22,7 @@ threads="${1:-2}"
 steps="${2:-300}"
 rounds="${3:-1}"
 size="${4:-7.4}"
-# After each round's ratio it prints where the time of a step goes in both, grouped by what the
+# After each ratio it prints where the time of a step goes in both, grouped by what the
 # two codes do alike (bench/time_breakdown.py: LAMMPS's timing sections, weft's phases).
 # (every argument checked before anything is installed or run)
 source "$here/check_args.sh"

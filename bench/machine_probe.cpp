@@ -1,13 +1,14 @@
 // weft_machine_probe: what this machine gives two threads at this moment, so a timing taken on a
-// shared VM can be read against it (docs/performance.md, "Where the two vCPUs sit").
+// shared VM can be read against it (docs/performance.md, "How to measure").
 //   weft_machine_probe [--json]
 // Prints:
 //   - stream_gbs_1, stream_gbs_2: a streaming triad c = a + 3 b over 3 x 32 MB (beyond the last-level
 //     cache) on one and on two threads;
 //   - cache_pass_ms_1, cache_pass_ms_2: two passes over one 24 MB array (the size of the benchmark
 //     patch's data) on one thread, and on two threads with the same cut in both passes, so
-//     each thread touches only its own half (measured: 2.3-2.5 times faster on two threads with
-//     the vCPUs close together, 3.0-3.4 with them far apart, each with a cache of its own);
+//     each thread touches only its own half (two threads take about a third of one thread's
+//     time where the vCPUs are far apart, each with a last-level cache of its own, and more
+//     where they share one);
 //   - line_round_trip_ns: a cache line passed back and forth between the first two CPUs this
 //     process was started on (started_cpus: with OMP_PROC_BIND set, libgomp has already bound this
 //     thread to one place), a thread pinned to each, the time of one round trip.

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where one step's time goes: LAMMPS's timing sections beside weft's phases, both in ns per
 particle-step, grouped by what the two codes do alike (bench/compare_lammps.sh prints it after
-each round's ratio).
+each ratio).
 
   python3 bench/time_breakdown.py LAMMPS_LOG WEFT_JSON
 

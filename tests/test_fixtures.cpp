@@ -1,4 +1,4 @@
-// Fixtures and layered targets (issue 5): the clamped particles of each fixture against its
+// Fixtures and layered targets: the clamped particles of each fixture against its
 // clamped area, the circle fixtures' modelled region, stacks of layers that start apart and stay
 // apart under load, the multilayer-as-one geometry of section 5.7.3, and a run of every
 // projectile and fixture.

@@ -71,7 +71,7 @@ TEST(Impact, HighSpeedPerforatesTheSmallPatch) {
   EXPECT_GT(sum["residual_velocity_m_s"].get<double>(), 300.0);
   EXPECT_LT(sum["residual_velocity_m_s"].get<double>(), 600.0);
   EXPECT_GT(sum["failed_particles"].get<int>(), 0);
-  // the energy ledger closes over a run with failure (issue 3)
+  // the energy ledger closes over a run with failure
   EXPECT_LT(sum["energy_j"]["max_relative_error"].get<double>(), 0.01);
   EXPECT_GT(sum["energy_j"]["dissipated_damage"].get<double>(), 0.0);
 }

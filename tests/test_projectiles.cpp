@@ -1,4 +1,4 @@
-// Projectiles of the reference experiments (issue 5): masses and inertias against the true solids,
+// Projectiles of the reference experiments: masses and inertias against the true solids,
 // the chisel nose of the .22 calibre FSP, launch attitude and spin, and their scenario checks.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Robust runs (issue 9): injected faults are caught within one step with a diagnosis, runs are
+// Robust runs: injected faults are caught within one step with a diagnosis, runs are
 // deterministic, and the scenario parser survives random input.
 #include <gtest/gtest.h>
 

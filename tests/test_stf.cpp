@@ -1,4 +1,4 @@
-// STF-treated Kevlar (issue 4): the polynomial EOS of eq 5.45 against hand-computed values, the
+// STF-treated Kevlar: the polynomial EOS of eq 5.45 against hand-computed values, the
 // mixture EOS of section 5.2 (reduction to a pure constituent, thermodynamic consistency), the
 // EquationOfState dispatch, and an STF scenario's fabric (mass with the fluid, Kevlar bars).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Thermomechanics and failure (issue 3): damage evolution and its heat, rate-dependent failure in
+// Thermomechanics and failure: damage evolution and its heat, rate-dependent failure in
 // a strained bar, heat conduction, the melt criterion.
 #include <gtest/gtest.h>
 

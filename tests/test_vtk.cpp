@@ -252,7 +252,7 @@ TEST(Vtk, RunWritesASeriesThatVtkLoads) {
   fs::remove_all(out);
 }
 
-// The scenario key is accepted (it used to be refused) and kept in the resolved scenario.
+// The scenario key is accepted and kept in the resolved scenario.
 TEST(Vtk, SnapshotIntervalIsAScenarioKey) {
   const Scenario s = tiny_impact(1, 5);
   EXPECT_EQ(s.output.snapshot_interval_us, 5.0);

@@ -9,8 +9,8 @@
 //    the reference (section 4.9), weft is compared with the correlation at the simulated speeds.
 //  * al_cylinder: Table 5.3, the 8.69 g aluminium cylinder on 1-4 layers of neat and STF Kevlar, a
 //    10.16 cm wide strip clamped on two edges 20.32 cm apart (al_cylinder_two_clamped_two_free.csv);
-//    compared with the experiment at the same speed. Cases whose scenario weft cannot run yet (STF
-//    treatment, until issue 4 lands) are recorded as "not available".
+//    compared with the experiment at the same speed. A case whose scenario weft does not accept
+//    (case_available: the scenario parser's error) is recorded as "not available".
 //
 // Resolution (docs/analysis.md): every case runs the fabric at the reference's resolution
 // (section 4.2: one particle per 2 l1 of yarn, two chains per yarn) on the full fixture; "coarse"

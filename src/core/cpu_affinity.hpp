@@ -5,10 +5,10 @@
 // With OMP_PROC_BIND or OMP_PLACES set, libgomp binds the initial thread to the first OpenMP
 // place as the library loads, before main, and a process started from that thread (exec,
 // posix_spawn) inherits the binding: it sees only that place's CPUs, so it starts one thread by
-// default and puts all of its threads on that place. (Measured on the 2-core VM with
-// OMP_PROC_BIND=true: `weft bench --threads 0` ran 1 thread; with --threads 2, both threads on
-// CPU 0, 1.55 times slower; docs/performance.md, "Thread binding".) The places are made from the
-// CPUs the process was started on, so their union is that set.
+// default and puts all of its threads on that place (with OMP_PROC_BIND=true, a plain re-run
+// would put both threads of `weft bench --threads 2` on CPU 0; tests/cli/thread_binding.sh checks
+// that weft's do not). The places are made from the CPUs the process was started on, so their
+// union is that set.
 #include <sched.h>
 
 #include <vector>

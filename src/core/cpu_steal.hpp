@@ -1,10 +1,10 @@
 #pragma once
 // How much of the machine's CPU time went elsewhere while weft ran: the hypervisor's "steal"
 // (time a virtual CPU was ready but the host ran something else), from the kernel's /proc/stat.
-// On the shared VM it took up to 34 % of the CPU time during a timing (docs/performance.md, "A
-// slow day, and the host's steal"), so `weft bench` and `weft run` report it next to their ns per
-// particle-step: a timing taken with a large steal share measures the host, not weft (and one
-// with none can still be slowed by the host in ways a guest cannot see).
+// On a shared VM it can take a large part of the CPU time during a timing, so `weft bench` and
+// `weft run` report it next to their ns per particle-step: a timing taken with a large steal
+// share measures the host, not weft (and one with none can still be slowed by the host in ways a
+// guest cannot see; docs/performance.md, "Reading a timing on the shared VM").
 #include <optional>
 #include <string_view>
 

@@ -3,10 +3,8 @@
 //
 // A static schedule gives each thread an equal, contiguous range of a loop's items. On the 2-core
 // VM the two vCPUs often do not run equally fast when both are busy: for minutes to hours one of
-// them takes 1.2-1.5 times as long for the same work, so at the end of every static loop the
-// faster thread waited (libgomp's wait was 10.2 % of the faster thread's samples at the full
-// case's checkpoint, 0.9 % of the slower's; docs/performance.md, "Loops cut by the threads'
-// speeds"). A ThreadSplit
+// them takes longer for the same work, so at the end of every static loop the faster thread
+// would wait for the slower (docs/performance.md, "Threads and determinism"). A ThreadSplit
 // keeps one contiguous range per thread, in thread order, as a static schedule does (each thread
 // streams its own part of the arrays, and two loops with the same split give a thread the same
 // items), but moves the cuts between the ranges so that the threads' measured times become

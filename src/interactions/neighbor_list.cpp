@@ -46,15 +46,14 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
   // Sixteen places at a time, in single precision, the exclusions tested in the same registers;
   // the kept particles are compressed into out. The last, partial group is masked, so every place
-  // takes the same instructions. (The exclusions in a scalar loop over the passing places cost 115
-  // of the scan's 362 cycles per particle.) The test stays symmetric to the bit (a rounded
+  // takes the same instructions. (The exclusions are tested here rather than in a scalar loop over
+  // the passing places, where reading each candidate's flags by its index was a large part of the
+  // scan.) Single precision because a fabric's runs of columns mostly fit one group of sixteen,
+  // where eight doubles would take two. The test stays symmetric to the bit (a rounded
   // difference is minus the other's, and the sums are of the same two terms), and its rounding,
   // a few parts in 1e8 of a distance under a millimetre, is far inside the radii's kSlack.
-  // (Eight places at a time in double precision took two groups for most of a fabric's runs,
-  // where this takes one: in the default case's builds, 7.7-7.8 -> 6.9-7.1 ns per particle-step
-  // at 48 us and 13.6-14.0 -> 12.2-12.4 at 96 us, with the same pairs listed.)
-  // (The relative velocity behind a first test against the particles' own travels, which bound
-  // the pair's from above, made builds 12 % slower: the test's branch mispredicted.)
+  // (The relative velocity is tested with the rest, not behind a first test against the
+  // particles' own travels: that test's branch mispredicts.)
   const __m512 X = _mm512_set1_ps(static_cast<float>(s.x)), Y = _mm512_set1_ps(static_cast<float>(s.y));
   const __m512 Z = _mm512_set1_ps(static_cast<float>(s.z)), R = _mm512_set1_ps(static_cast<float>(s.r));
   const __m512 VX = _mm512_set1_ps(static_cast<float>(s.vx)), VY = _mm512_set1_ps(static_cast<float>(s.vy));

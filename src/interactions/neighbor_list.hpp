@@ -34,8 +34,8 @@ class NeighborList {
   double horizon = 0.0;    // us: the horizon T of the next build's prediction (0: no prediction, a fixed skin)
   // The rows of a rigid body's particles, when there is one body and its particles come last:
   // assembled from the other particles' rows instead of scanned (a body's own pairs are
-  // excluded, so its particles' candidates are mostly its own, and the projectile's rows took
-  // 57 % of the scan on the benchmark's patch). false: every row scanned (the same rows).
+  // excluded, so its particles' candidates are mostly its own, and scanning the projectile's rows
+  // would cost more than the fabric's). false: every row scanned (the same rows).
   bool assemble_body_rows = true;
   // The few particles whose conservative radius (their reach, half-skin and travel over half the
   // horizon) is far above the rest's, fragments of yarn flying loose, are scanned apart in wider
