@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 #include <set>
 
@@ -677,4 +679,95 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
     EXPECT_LT(due, static_cast<int>(p.size()));
     EXPECT_GT(tension, 20);
   }
+}
+
+namespace {
+// One warp yarn of the test patch, pulled along its axis so that every bar along its two chains
+// has the strain e (each particle placed the bar's stretched length from the one before it, at
+// its own height), while the pair bars between the chains keep their length (both chains have the
+// same heights: the side-by-side particles stay side by side). Returns the yarn's particles.
+std::vector<std::size_t> pull_warp_yarn(Simulation& sim, double e) {
+  auto& p = sim.particles;
+  const int yarn = sim.weave.warp_yarns / 2;
+  std::map<double, std::vector<std::size_t>> chains;  // by y: the yarn's two chains
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] == static_cast<std::uint8_t>(ParticleKind::fabric) && p.yarn[i] == yarn) chains[p.y[i]].push_back(i);
+  EXPECT_EQ(chains.size(), 2u);
+  std::vector<std::size_t> all;
+  for (auto& [y, chain] : chains) {
+    std::sort(chain.begin(), chain.end(), [&](std::size_t a, std::size_t b) { return p.x[a] < p.x[b]; });
+    std::vector<double> x(chain.size());
+    x[0] = p.x[chain[0]];
+    for (std::size_t k = 1; k < chain.size(); ++k) {
+      const std::size_t a = chain[k - 1], b = chain[k];
+      const double l0 = norm(p.position(b) - p.position(a)), dz = p.z[b] - p.z[a];
+      x[k] = x[k - 1] + std::sqrt((1 + e) * (1 + e) * l0 * l0 - dz * dz);
+    }
+    for (std::size_t k = 0; k < chain.size(); ++k) p.x[chain[k]] = x[k];
+    all.insert(all.end(), chain.begin(), chain.end());
+  }
+  return all;
+}
+}  // namespace
+
+// The failure criterion (eqs 4.41-4.42) averages a particle's strain in tension over the bars
+// along its chain. With pair bars on, a yarn pulled along its axis to 1.2 eps_f fails at every
+// one of its particles, and one pulled to 0.9 eps_f nowhere; compressed, its average is 0, not
+// negative. (With the pair bars, which carry no strain here, in the average, a particle with two
+// chain bars and one pair bar would see 2/3 of the yarn's strain: 0.8 eps_f at 1.2 eps_f.)
+TEST(FailureAverage, AYarnPulledAlongItsAxisFailsAboveTheFailureStrainOnly) {
+  Scenario s = Scenario::from_string(test::test_patch_toml("yarn_pull"), "yarn_pull.toml");
+  ASSERT_TRUE(s.fabric.pair_bars);
+  s.physics.rate_dependent_failure = false;  // the failure strain stays eps_f0
+  s.physics.melt_failure = false;
+  for (const double factor : {1.2, 0.9, -0.5}) {
+    Simulation sim(s);
+    const double eps_f = sim.params.failure.eps_f0;
+    const std::vector<std::size_t> yarn = pull_warp_yarn(sim, factor * eps_f);
+    ASSERT_GT(yarn.size(), 20u);
+    int pair_bars = 0;
+    for (std::size_t b = 0; b < sim.bonds.bars(); ++b) pair_bars += sim.bonds.along_chain[b] == 0;
+    ASSERT_GT(pair_bars, 0);
+    sim.recompute();
+    auto& p = sim.particles;
+    for (const std::size_t i : yarn) {
+      ASSERT_NEAR(p.avg_strain[i], std::max(factor, 0.0) * eps_f, 1e-9) << "particle " << i << " at " << factor;
+      ASSERT_GE(p.avg_strain[i], 0.0);
+    }
+    sim.step();  // the criterion, from the strains of the last force evaluation (eq 4.41)
+    std::set<std::size_t> in_yarn(yarn.begin(), yarn.end());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const bool expect_failing = factor > 1 && in_yarn.count(i) > 0;
+      ASSERT_EQ(p.failing[i] != 0, expect_failing) << "particle " << i << " at " << factor << " eps_f";
+    }
+  }
+}
+
+// The average's terms directly: a chain particle with one bar stretched by e and one compressed
+// by c averages e / 2 (the compressed bar counts 0), and a stretched pair bar does not enter.
+TEST(FailureAverage, CountsChainBarsOnlyAndTheirStrainInTensionOnly) {
+  Simulation sim;
+  sim.materials = {kevlar_km2()};
+  sim.params.skin = 0.02;
+  const double L = 0.0217, e = 0.03, c = 0.02;
+  const double x[3] = {0, L * (1 + e), L * (1 + e) + L * (1 - c)};
+  for (int k = 0; k < 4; ++k) {
+    ParticleInit pi;
+    pi.position = k < 3 ? Vec3{x[k], 0, 0} : Vec3{x[1], 0.05, 0};  // 3: beside 1, far (no contact)
+    pi.semi_axes = {0.0095, 0.0095, 0.0071};
+    pi.mass = 6.4e-6;
+    sim.particles.add(pi);
+  }
+  sim.bonds.add(0, 1, L, 4.4e-6, 0.64, 0.2574);
+  sim.bonds.add(1, 2, L, 4.4e-6, 0.64, 0.2574);
+  sim.bonds.add(1, 3, 0.025, 4.4e-6, 0.64, 0.2574, false);  // a pair bar, stretched by 100 %
+  sim.initialize();
+  const auto& p = sim.particles;
+  EXPECT_EQ(sim.bonds.chain_bars[1], 2);
+  EXPECT_EQ(sim.bonds.chain_bars[3], 0);
+  EXPECT_NEAR(p.avg_strain[0], e, 1e-12);
+  EXPECT_NEAR(p.avg_strain[1], 0.5 * e, 1e-12);
+  EXPECT_EQ(p.avg_strain[2], 0.0);
+  EXPECT_EQ(p.avg_strain[3], 0.0);  // only a pair bar: no chain strain
+  EXPECT_LT(p.fy[3], 0.0);          // (yet the pair bar pulls it back)
 }

@@ -91,6 +91,28 @@ TEST_F(WeaveTest, CountsAndDensity) {
   // Bars: chain bars (n-1 per chain) plus one pair bar per particle pair.
   const std::size_t chains = 2 * (st.warp_yarns + st.fill_yarns);
   EXPECT_EQ(bonds.bars(), p.size() - chains + p.size() / 2);
+  // The chain bars join consecutive particles of one chain (along the yarn: warp along x, fill
+  // along y); the pair bars join the side-by-side particles of a yarn's two chains, across it
+  // (only chain bars enter the failure average, eq 4.42).
+  std::size_t pair_bars = 0;
+  for (std::size_t b = 0; b < bonds.bars(); ++b) {
+    const std::int32_t i = bonds.bi[b], j = bonds.bj[b];
+    ASSERT_EQ(p.yarn[i], p.yarn[j]);
+    const bool warp = p.yarn[i] < st.warp_yarns;
+    const double along = warp ? p.x[j] - p.x[i] : p.y[j] - p.y[i];
+    const double across = warp ? p.y[j] - p.y[i] : p.x[j] - p.x[i];
+    if (bonds.along_chain[b]) {
+      EXPECT_NEAR(std::abs(along), 2 * g.l1, 1e-12) << "bar " << b;
+      EXPECT_EQ(across, 0.0) << "bar " << b;
+    } else {
+      ++pair_bars;
+      EXPECT_EQ(along, 0.0) << "bar " << b;
+      EXPECT_NEAR(std::abs(across), 2 * g.l3, 1e-12) << "bar " << b;
+    }
+  }
+  EXPECT_EQ(pair_bars, p.size() / 2);
+  // every particle has one or two chain bars (n_n of eq 4.42)
+  for (std::size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(bonds.chain_bars[i] == 1 || bonds.chain_bars[i] == 2) << i;
 }
 
 TEST_F(WeaveTest, HeightSequenceAndPhasing) {

@@ -81,7 +81,8 @@ WeaveStats generate_weave(const WovenGeometry& g, const Fixture& fixture, int la
   auto pair = [&](const std::vector<std::int32_t>& a, const std::vector<std::int32_t>& b) {
     if (!pair_bars) return;
     for (std::size_t n = 0; n < a.size(); ++n)
-      if (a[n] >= 0 && b[n] >= 0) bonds.add(a[n], b[n], norm(p.position(b[n]) - p.position(a[n])), V0, E, G);
+      if (a[n] >= 0 && b[n] >= 0)  // (a pair bar: not along a chain, so not in eq 4.42's average)
+        bonds.add(a[n], b[n], norm(p.position(b[n]) - p.position(a[n])), V0, E, G, false);
   };
 
   for (int layer = 0; layer < layers; ++layer) {

@@ -7,9 +7,12 @@ namespace weft {
 
 void BondTable::finalize(std::size_t n) {
   offset.assign(n + 1, 0);
+  chain_bars.assign(n, 0);
   for (std::size_t b = 0; b < bars(); ++b) {
     ++offset[bi[b] + 1];
     ++offset[bj[b] + 1];
+    chain_bars[bi[b]] += along_chain[b];
+    chain_bars[bj[b]] += along_chain[b];
   }
   for (std::size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
   half_partner.assign(offset[n], -1);
@@ -33,7 +36,7 @@ void BondTable::sort_by_particle() {
     auto old = v;
     for (std::size_t k = 0; k < nb; ++k) v[k] = old[order[k]];
   };
-  apply(bi); apply(bj); apply(l0); apply(V0); apply(E); apply(mu);
+  apply(bi); apply(bj); apply(l0); apply(V0); apply(E); apply(mu); apply(along_chain);
 }
 
 }  // namespace weft

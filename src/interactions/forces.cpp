@@ -913,7 +913,11 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
       ForceScratch::BarRecord& out = s.bars[b];
       out.fx = f.x; out.fy = f.y; out.fz = f.z;
       out.tx = t.x; out.ty = t.y; out.tz = t.z;
-      out.strain = eps;
+      // eq 4.42's term: the bar's strain in tension (eq 4.32's bracket; section 4.5: "averaged
+      // strain in tension"), and only for a bar along the chain: a pair bar carries almost no
+      // strain, and with it in the average a particle with two chain bars and one pair bar would
+      // see 2/3 of its yarn's strain (the yarn would break at 1.5 eps_f)
+      out.strain = bonds.along_chain[b] ? std::max(eps, 0.0) : 0.0;
       const double dd = 0.5 * (s.damage_increment[i] + s.damage_increment[j]);
       double heat = 0.0;
       if (dd > 0) {
@@ -939,6 +943,7 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     // (one range of particles per thread, cut by the threads' speeds: ThreadSplit)
     const SplitPart part(s.bar_gather_split, n);
     const ForceScratch::BarRecord* __restrict bars = s.bars.data();
+    const std::int32_t* __restrict chain_bars = bonds.chain_bars.data();
     // The record of a bar whose first particle is elsewhere is fetched kGatherAhead half-bars
     // ahead (alternating at the 48 us checkpoint: bars 15.8-16.6 against 16.4-17.6 ns per
     // particle-step; 32 ahead about the same).
@@ -964,7 +969,8 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
       p.fx[i] = f.x; p.fy[i] = f.y; p.fz[i] = f.z;
       p.tx[i] = t.x; p.ty[i] = t.y; p.tz[i] = t.z;
       p.stiffness[i] = s.bar_k[i];
-      p.avg_strain[i] = b1 > b0 ? eps_sum / (b1 - b0) : 0.0;  // eq 4.42
+      const std::int32_t nn = chain_bars[i];  // n_n of eq 4.42: the particle's chain bars
+      p.avg_strain[i] = nn > 0 ? eps_sum / nn : 0.0;  // eq 4.42
       s.heat_damage[i] = heat;
     }
   }

@@ -28,7 +28,8 @@ struct ForceScratch {
   std::vector<double> damage_increment;               // this step's damage increase per particle
   std::vector<double> heat_damage, heat_viscous;      // this step's heat per particle (friction's: friction_heat_of)
   std::vector<double> heat_conduction;                // this step's conducted heat (signed)
-  // Per bar: force and torque on its first particle (minus on the second), strain and this
+  // Per bar: force and torque on its first particle (minus on the second), its term of the
+  // failure average (eq 4.42: its strain in tension for a chain bar, 0 for a pair bar) and this
   // step's damage heat per end, in one record of one cache line: pass B gathers each bar from
   // both of its ends, and the end that is not its first is anywhere in the bar order, where eight
   // arrays cost eight lines. (Stored energies are computed on demand: bar_energies().)
@@ -295,7 +296,8 @@ inline double friction_heat_of(const ParticleState& p, const NeighborList& nl, c
   }
   return heat;
 }
-// Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain (eq 4.42), and the heat
+// Bars: tension (eq 4.36), rotational penalty (eq 4.37), average strain in tension over each
+// particle's chain bars (eq 4.42; BondTable::along_chain), and the heat
 // released by this step's damage increase (eqs 4.40, 4.48, 4.49, zeta = 1/2).
 // Pass B assigns (not adds) each particle's force, torque and stiffness, so it runs first.
 void compute_bar_forces(ParticleState& p, const BondTable& bonds, const RotationalPenalty& penalty, ForceScratch& s);
