@@ -527,7 +527,7 @@ TEST(ContactTypes, EachParticleReadsItsOwnConstantsAndEqualOnesShareARow) {
     EXPECT_EQ(t.iix, f || b ? 0.0 : p.inv_ix[i]);
     EXPECT_EQ(t.iiy, f || b ? 0.0 : p.inv_iy[i]);
     EXPECT_EQ(t.iiz, f || b ? 0.0 : p.inv_iz[i]);
-    EXPECT_EQ(t.tau0, sim.materials.at(static_cast<std::size_t>(p.material[i])).bingham_yield_stress);
+    EXPECT_EQ(t.tau0, sim.materials.at(static_cast<std::size_t>(p.material[i])).friction_stress);
     distinct.insert(t.key());
   }
   ASSERT_GT(fixed, 0);

@@ -93,11 +93,13 @@ namespace {
 struct Slider {
   Simulation sim;
   double m = 6.4e-6, r = 0.01, R = 1.0, delta = 0.002, v0 = 1e-3, tau0 = 1e-4, dt = 5e-4;
+  FrictionLaw law = FrictionLaw::coulomb;
   void build(bool spin) {
     Material mat = kevlar_km2();
-    mat.bingham_yield_stress = tau0;
+    mat.friction_stress = tau0;
     sim.materials = {mat};
     sim.params.contact.damping_ratio = 0;
+    sim.params.contact.friction.law = law;
     sim.params.contact.friction.coulomb_coefficient = 0;
     sim.params.skin = 0.02;
     ParticleInit big;
@@ -178,11 +180,12 @@ namespace {
 // friction and a Bingham stress on every contact.
 struct Cluster {
   Simulation sim;
-  void build(double mu_f, double tau0, bool fix_first = false) {
+  void build(double mu_f, double tau0, bool fix_first = false, FrictionLaw law = FrictionLaw::coulomb) {
     Material m = kevlar_km2();
-    m.bingham_yield_stress = tau0;
+    m.friction_stress = tau0;
     sim.materials = {m};
     sim.params.contact.damping_ratio = 0;
+    sim.params.contact.friction.law = law;
     sim.params.contact.friction.coulomb_coefficient = mu_f;
     sim.params.penalty.kappa = 0.3;
     sim.params.skin = 0.02;
@@ -261,11 +264,15 @@ TEST(ContactFriction, EnergyIsConservedWithCoulombFrictionInAMovingCluster) {
 struct SlidingSpheres {
   Simulation sim;
   double r = 0.01, delta = 0.002, v0 = 1e-3, m = 6.4e-6, dt = 5e-4;
+  double tau = 1.0;        // Mbar: the cap tau A is far above the stick force
+  double mass_ratio = 1;   // of the second sphere to the first
+  FrictionLaw law = FrictionLaw::coulomb;
   void build(StickMass rule = StickMass::effective) {
     Material mat = kevlar_km2();
-    mat.bingham_yield_stress = 1.0;  // Mbar: the cap tau A is far above the stick force
+    mat.friction_stress = tau;
     sim.materials = {mat};
     sim.params.contact.damping_ratio = 0;
+    sim.params.contact.friction.law = law;
     sim.params.contact.friction.coulomb_coefficient = 0;
     sim.params.contact.friction.stick = rule;
     sim.params.skin = 0.02;
@@ -273,7 +280,7 @@ struct SlidingSpheres {
       ParticleInit pi;
       pi.position = {k * (2 * r - delta), 0, 0};
       pi.semi_axes = {r, r, r};
-      pi.mass = m;
+      pi.mass = k == 0 ? m : m * mass_ratio;
       pi.velocity = {0, k == 0 ? v0 : -v0, 0};
       sim.particles.add(pi);
     }
@@ -353,7 +360,7 @@ struct ThreeSpheres {
   // the radius of the +x and of the -x partner
   void build(double r_plus, double r_minus) {
     Material mat = kevlar_km2();
-    mat.bingham_yield_stress = 1.0;  // Mbar: the stick force, far below the cap tau A
+    mat.friction_stress = 1.0;  // Mbar: the stick force, far below the cap tau A
     sim.materials = {mat};
     sim.params.contact.damping_ratio = 0;
     sim.params.contact.friction.coulomb_coefficient = 0;
@@ -405,4 +412,196 @@ TEST(ContactFriction, ABlockOfMixedParticleTypesGivesEachPairWhatABlockOfItsOwnT
   expect_same_friction(mixed.pair_with(2), same_minus.pair_with(2), "the pair of two types");
   // and the two types do differ where the friction reads them (the compliance of the stick)
   EXPECT_NE(mixed.pair_with(1).fry, mixed.pair_with(2).fry);
+}
+
+// The reference law (FrictionLaw::reference, eqs 5.30-5.40 as printed) against its closed forms:
+// the nominal area of eq 5.31, the means of eqs 5.36-5.37, the centres' tangential velocity of
+// eqs 5.38-5.40; tau A above the critical slip, min(m_i, m_j) v_t / dt below it, against the slip,
+// continuous at v_c, and exactly minus itself from j's side.
+TEST(ReferenceFriction, TheLawsPartsAreThePrintedOnes) {
+  const double h = 0.0095, pi = units::pi;
+  EXPECT_NEAR(ContactFriction::nominal_area(h, 6), pi * h * h / 3.0, 1e-20);  // eq 5.31, N = 6
+  EXPECT_NEAR(ContactFriction::nominal_area(h, 2), pi * h * h, 1e-20);
+  EXPECT_NEAR(ContactFriction::nominal_area(h, 1), pi * h * h, 1e-20);  // N at least 2
+  EXPECT_EQ(ContactFriction::pair_mean(2.0, 4.0), 3.0);
+  // eqs 5.38-5.40: the normal part removed along the line of centres, whatever its length
+  const Vec3 v{0.3, -0.2, 0.5}, d{0.01, 0.004, -0.002};
+  const Vec3 vt = ContactFriction::centre_slip(v, d);
+  EXPECT_NEAR(dot(vt, d), 0.0, 1e-15);
+  const Vec3 vn = d * (dot(v, d) / dot(d, d));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(vt[k], v[k] - vn[k], 1e-15);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(ContactFriction::centre_slip(v, d * 3.0)[k], vt[k], 1e-15);  // (any |d|)
+
+  ContactFriction law;
+  law.law = FrictionLaw::reference;
+  law.stick = StickMass::minimum;
+  law.coulomb_coefficient = 0.5;  // (not the reference law's: shear_stress ignores it)
+  EXPECT_EQ(law.shear_stress(0.01, 2e-4), 2e-4);
+  ContactFriction::Particle a{2e-4, 0.0095, 3, 6.4e-6, {0.001, 0.002, 0}, {0, 0, 0}};
+  ContactFriction::Particle b{0.0, 0.0150, 1, 9.0e-6, {0, -0.001, 0.0005}, {0.02, 0, 0.001}};
+  const double tau = 1e-4;                                                       // (2e-4 + 0) / 2
+  const double A = 0.5 * (pi * a.h * a.h / 1.5 + pi * b.h * b.h);                // N = 3 and 1 (-> 2)
+  const Vec3 slip = ContactFriction::centre_slip(a.velocity - b.velocity, a.centre - b.centre);
+  const double dt = 1e-3, m_min = 6.4e-6;
+  const double vc = ContactFriction::critical_slip(tau, A, m_min, dt);
+  EXPECT_NEAR(vc, tau * A * dt / m_min, 1e-20);  // eqs 5.30, 5.32
+  ASSERT_GT(norm(slip), vc);  // sliding: tau A against the slip (eq 5.34)
+  const FrictionResult r = law.reference(a, b, dt);
+  EXPECT_TRUE(r.sliding);
+  EXPECT_NEAR(norm(r.force), tau * A, 1e-14 * tau * A);
+  EXPECT_NEAR(dot(r.force, slip), -norm(r.force) * norm(slip), 1e-12 * norm(r.force) * norm(slip));
+  EXPECT_NEAR(r.power, tau * A * norm(slip), 1e-14 * r.power);  // force times slip (eq 5.44)
+  EXPECT_NEAR(ContactFriction::dissipation(r.force, slip, dt), tau * A * norm(slip) * dt, 1e-14 * r.power * dt);
+  // j's view: exactly minus i's force (Newton's third law)
+  const FrictionResult rj = law.reference(b, a, dt);
+  EXPECT_EQ(rj.force.x, -r.force.x);
+  EXPECT_EQ(rj.force.y, -r.force.y);
+  EXPECT_EQ(rj.force.z, -r.force.z);
+  // stick: below v_c, min(m_i, m_j) v_t / dt (eq 5.35)
+  ContactFriction::Particle slow = b;
+  slow.velocity = a.velocity - slip * (0.3 * vc / norm(slip));  // (b's velocity: a's less 0.3 v_c of slip)
+  const Vec3 slip_slow = ContactFriction::centre_slip(a.velocity - slow.velocity, a.centre - slow.centre);
+  const FrictionResult s = law.reference(a, slow, dt);
+  EXPECT_FALSE(s.sliding);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.force[k], -m_min * slip_slow[k] / dt, 1e-12 * m_min * norm(slip_slow) / dt);
+  // continuous at v_c
+  auto at = [&](double f) {
+    ContactFriction::Particle q = b;
+    q.velocity = a.velocity - slip * (f * vc / norm(slip));
+    return norm(law.reference(a, q, dt).force);
+  };
+  EXPECT_NEAR(at(1 - 1e-9), at(1 + 1e-9), 1e-8 * tau * A);
+}
+
+// Contact pass 2 with the reference law: two free spheres touching along x, sliding along y and
+// spinning (about z, which adds slip along y at a contact point but not at the centres): the
+// sliding force is tau A with the nominal area (each sphere has one contact: N = 2, A = pi r^2),
+// acting at the centres (no torque), and its heat over the step is the force times the centres'
+// slip. In the stick regime, with the second sphere three times heavier: min(m) v_t / dt.
+TEST(ReferenceFriction, PassTwoSlidesWithTauAAndSticksWithTheSmallerMassAtTheCentres) {
+  for (const bool sliding : {true, false}) {
+    SlidingSpheres c;
+    c.law = FrictionLaw::reference;
+    c.mass_ratio = 3;
+    const double A = units::pi * c.r * c.r;  // eqs 5.31, 5.37: pi r^2 / (2 / 2), both
+    const double stick = c.m * 2 * c.v0 / c.dt;  // min(m_i, m_j) |v_t| / dt
+    c.tau = sliding ? 0.01 * stick / A : 100 * stick / A;
+    c.build(StickMass::minimum);
+    for (int k = 0; k < 2; ++k) c.sim.particles.lz[k] = 1e-12;  // spin about z: 2-5 % more slip at the contact point
+    c.sim.recompute();
+    const Simulation& sim = c.sim;
+    ASSERT_EQ(sim.scratch.touching_pairs(), 1u);
+    const auto& rec = sim.scratch.pair(sim.neighbors, 0, 0);
+    const double expected = sliding ? c.tau * A : stick;
+    EXPECT_NEAR(rec.fry, -expected, 1e-6 * expected) << sliding;  // against i's slip (+y)
+    EXPECT_EQ(rec.frx, 0.0f);
+    EXPECT_EQ(rec.frz, 0.0f);
+    for (const float t : {rec.tix, rec.tiy, rec.tiz, rec.tjx, rec.tjy, rec.tjz}) EXPECT_EQ(t, 0.0f);
+    EXPECT_EQ(rec.lev_i, 0.0f);
+    EXPECT_EQ(rec.lev_j, 0.0f);
+    if (!sliding) continue;
+    // the heat (eq 5.44): the force times the centres' slip at v(n+1), the step's mean
+    c.sim.step();
+    const auto& after = c.sim.scratch.pair(c.sim.neighbors, 0, 0);
+    const auto& p = c.sim.particles;
+    const Vec3 g = ContactFriction::centre_slip(p.velocity(0) - p.velocity(1), p.position(0) - p.position(1));
+    const double f = norm(Vec3{after.frx, after.fry, after.frz});
+    EXPECT_NEAR(f, c.tau * A, 1e-6 * c.tau * A);
+    EXPECT_NEAR(after.friction_heat, f * norm(g) * c.dt, 1e-6 * f * norm(g) * c.dt);
+  }
+}
+
+// With three contacts, a particle's nominal area is pi h^2 / (3 / 2) (eq 5.31), and each pair
+// takes the mean of its two particles' (eq 5.37): particle 0 touches three smaller ones (two
+// beside it, one above), each with no other contact (N = 1, taken as 2), all sliding against it:
+// each pair's force is tau (pi r0^2 / 1.5 + pi r^2) / 2.
+TEST(ReferenceFriction, EachPairTakesTheMeanOfItsParticlesNominalAreas) {
+  Simulation sim;
+  const double r0 = 0.01, r = 0.008, delta = 0.002, v0 = 1e-3, tau = 1e-6;
+  Material mat = kevlar_km2();
+  mat.friction_stress = tau;
+  sim.materials = {mat};
+  sim.params.contact.damping_ratio = 0;
+  sim.params.contact.friction.law = FrictionLaw::reference;
+  sim.params.contact.friction.stick = StickMass::minimum;
+  sim.params.skin = 0.02;
+  const double gap = r0 + r - delta;
+  const Vec3 at[4] = {{0, 0, 0}, {gap, 0, 0}, {-gap, 0, 0}, {0, 0, gap}};
+  for (int k = 0; k < 4; ++k) {
+    ParticleInit pi;
+    pi.position = at[k];
+    const double rk = k == 0 ? r0 : r;
+    pi.semi_axes = {rk, rk, rk};
+    pi.mass = 6.4e-6 * std::pow(rk / r0, 3);
+    pi.velocity = {0, k == 0 ? v0 : -v0, 0};
+    sim.particles.add(pi);
+  }
+  sim.set_fixed_dt(5e-4);
+  sim.initialize();
+  ASSERT_EQ(sim.scratch.contacts[0], 3);
+  const double A = 0.5 * (units::pi * r0 * r0 / 1.5 + units::pi * r * r);  // N = 3 and 1 (-> 2)
+  ASSERT_LT(tau * A, 1e-3 * 6.4e-6 * std::pow(r / r0, 3) * 2 * v0 / 5e-4);  // sliding
+  for (int m = 0; m < 3; ++m) {
+    const auto& rec = sim.scratch.pair(sim.neighbors, 0, m);
+    EXPECT_NEAR(norm(Vec3{rec.frx, rec.fry, rec.frz}), tau * A, 1e-6 * tau * A) << "pair " << m;
+    EXPECT_LT(rec.fry * (rec.i == 0 ? 1 : -1), 0.0f);  // against 0's slip (+y)
+  }
+}
+
+// The block of BlockStopsWhereTheClosedFormSays under the reference law: free to spin, it does
+// not roll (the force acts at its centre), it slides to rest on the constant force tau A with A
+// the mean nominal area of the two particles, and all its kinetic energy becomes friction heat.
+TEST(ReferenceFriction, BlockStopsOnTauAAndItsEnergyBecomesHeat) {
+  Slider s;
+  s.law = FrictionLaw::reference;
+  const double A = 0.5 * (units::pi * s.r * s.r + units::pi * s.R * s.R);  // each has one contact
+  const double T_wanted = 0.5;                                               // us: 1000 steps
+  s.tau0 = s.m * s.v0 / (T_wanted * A);
+  s.build(true);
+  const double F = s.tau0 * A;
+  const double expected = s.m * s.v0 * s.v0 / (2.0 * F);
+  const double K0 = s.kinetic();
+  const double x0 = s.sim.particles.x[1];
+  int steps = 0;
+  while (s.sim.particles.vx[1] > 1e-6 * s.v0 && steps < 20000) {
+    s.sim.step();
+    ++steps;
+  }
+  EXPECT_NEAR(s.sim.particles.x[1] - x0, expected, 0.01 * expected);
+  EXPECT_NEAR(steps * s.dt, T_wanted, 0.01 * T_wanted);
+  for (int k = 0; k < 200; ++k) s.sim.step();  // and stays stopped
+  EXPECT_LT(std::abs(s.sim.particles.vx[1]), 1e-6 * s.v0);
+  EXPECT_LT(s.kinetic(), 1e-6 * K0);  // no rolling: nothing left
+  const EnergyLedger e = s.sim.energy();
+  EXPECT_NEAR(e.dissipated_friction, K0, 0.01 * K0);
+  EXPECT_NEAR(s.sim.particles.heat[1], e.dissipated_friction, 1e-15 * e.dissipated_friction);
+}
+
+// Newton's third law with the reference law on the random spinning cluster: the forces balance,
+// and the law exerts no torque (the torques are those of the cluster without friction). (It does
+// not conserve angular momentum: each sliding pair's forces, at the two centres, are a couple.)
+TEST(ReferenceFriction, NewtonsThirdLawHoldsAndTheLawExertsNoTorque) {
+  Cluster c, none;
+  c.build(0.0, 2e-3, false, FrictionLaw::reference);
+  none.build(0.0, 0.0, false, FrictionLaw::reference);
+  const auto& p = c.sim.particles;
+  const auto& q = none.sim.particles;
+  int sliding = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int m = 0; m < c.sim.scratch.pair_count[i]; ++m)
+      if (const auto& r = c.sim.scratch.pair(c.sim.neighbors, i, m); r.i == static_cast<std::int32_t>(i) && (r.frx != 0 || r.fry != 0 || r.frz != 0)) ++sliding;
+  ASSERT_GT(sliding, 0);
+  Vec3 total{}, total_none{};
+  double largest = 0, diff = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    total += Vec3{p.fx[i], p.fy[i], p.fz[i]};
+    total_none += Vec3{q.fx[i], q.fy[i], q.fz[i]};
+    largest = std::max(largest, norm(Vec3{p.fx[i], p.fy[i], p.fz[i]}));
+    diff = std::max(diff, norm(Vec3{p.fx[i] - q.fx[i], p.fy[i] - q.fy[i], p.fz[i] - q.fz[i]}));
+    EXPECT_EQ(p.tx[i], q.tx[i]) << i;
+    EXPECT_EQ(p.ty[i], q.ty[i]) << i;
+    EXPECT_EQ(p.tz[i], q.tz[i]) << i;
+  }
+  EXPECT_LT(norm(total - total_none), 1e-6 * largest);
+  EXPECT_GT(diff, 1e-3 * largest);  // (friction acted)
 }

@@ -76,3 +76,31 @@ TEST(Scenario, OverridesApply) {
   EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, 420);
   EXPECT_EQ(s.target.fixture, "clamped_circle");
 }
+
+TEST(Scenario, TheFrictionLawBringsItsOwnDefaultsAndExplicitKeysWin) {
+  const Scenario c = Scenario::from_string("", "s.toml");
+  EXPECT_EQ(c.physics.friction_law, "coulomb");
+  EXPECT_DOUBLE_EQ(c.physics.friction_coefficient, 0.23);
+  EXPECT_EQ(c.physics.friction_stick_mass, "effective");
+  EXPECT_EQ(c.physics.friction_stress_mpa, 0.0);
+  // the reference law: no coefficient, eq 5.35's stick mass
+  const Scenario r = Scenario::from_string("[physics]\nfriction_law = \"reference\"\n", "s.toml");
+  EXPECT_EQ(r.physics.friction_coefficient, 0.0);
+  EXPECT_EQ(r.physics.friction_stick_mass, "minimum");
+  const Scenario e = Scenario::from_string("", "s.toml", {"physics.friction_law=reference",
+      "physics.friction_stick_mass=effective", "physics.friction_stress_mpa=20", "physics.friction_coefficient=0"});
+  EXPECT_EQ(e.physics.friction_stick_mass, "effective");
+  EXPECT_DOUBLE_EQ(e.physics.friction_stress_mpa, 20.0);
+  // each resolved value is in scenario.resolved.toml, which reads back to the same scenario
+  const std::string t = e.resolved_toml();
+  for (const char* key : {"friction_law = 'reference'", "friction_stress_mpa = 20", "friction_coefficient = 0",
+                          "friction_stick_mass = 'effective'"})
+    EXPECT_NE(t.find(key), std::string::npos) << key << "\n" << t;
+  EXPECT_EQ(Scenario::from_string(t, "resolved.toml").resolved_toml(), t);
+  // a coefficient with the reference law is a contradiction; bad values name their key
+  std::string err = error_of("[physics]\nfriction_law = \"reference\"\nfriction_coefficient = 0.2\n");
+  EXPECT_NE(err.find("s.toml:3"), std::string::npos) << err;
+  EXPECT_NE(err.find("has none"), std::string::npos) << err;
+  EXPECT_NE(error_of("[physics]\nfriction_law = \"viscous\"\n").find("physics.friction_law"), std::string::npos);
+  EXPECT_NE(error_of("[physics]\nfriction_stress_mpa = -1\n").find("physics.friction_stress_mpa"), std::string::npos);
+}

@@ -232,9 +232,9 @@ velocity_m_s = 200
   EXPECT_NEAR(neat.physics.friction_coefficient, 0.23, 0);
   Simulation a(neat), b(stf);
   EXPECT_EQ(a.materials[0].name, "kevlar_km2");
-  EXPECT_EQ(a.materials[0].bingham_yield_stress, 0.0);  // tau0 is ignored for neat fabric
+  EXPECT_EQ(a.materials[0].friction_stress, 0.0);  // tau0 is ignored for neat fabric (its own stress: 0 by default)
   EXPECT_EQ(b.materials[0].name, "stf_kevlar");
-  EXPECT_NEAR(b.materials[0].bingham_yield_stress, stf.physics.bingham_yield_stress_mpa * units::mpa_to_mbar, 1e-18);
+  EXPECT_NEAR(b.materials[0].friction_stress, stf.physics.bingham_yield_stress_mpa * units::mpa_to_mbar, 1e-18);
   // Areal density and particle masses include the fluid (0.0180 x 1.25); the bars' V0 stays the
   // Kevlar solid volume; the bars keep Kevlar's modulus.
   EXPECT_NEAR(b.geometry.areal_density, 0.0180 * 1.25, 1e-12);

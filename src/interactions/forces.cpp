@@ -537,14 +537,16 @@ struct ContactLaws {
   ContactFriction friction;
 };
 // (always inlined: the simd loop then vectorises its body; a call would need a simd clone)
-template <bool kMinimumStick>
+// kReferenceLaw: FrictionLaw::reference (friction.hpp): the pair's mean material stress on its
+// nominal area, at the centres; otherwise the Coulomb law at the contact point.
+template <bool kMinimumStick, bool kReferenceLaw>
 [[gnu::always_inline]] inline void contact_one(const ContactLaws L, double gx, double gy, double gz, double tix,
     double tiy, double tiz, double tjx, double tjy, double tjz, double area, double reff, double rdi, double rdj,
     double peff, double bulk, double dx, double dy, double dz, double vix, double viy, double viz, double vjx,
     double vjy, double vjz, double wix, double wiy, double wiz, double wjx, double wjy, double wjz, double qiw,
     double qix, double qiy, double qiz, double qjw, double qjx, double qjy, double qjz, double imi, double imj,
     double iix, double iiy, double iiz, double ijx, double ijy, double ijz, double tau0, double busy, double mred,
-    double mmin, double dT, double& o_fx, double& o_fy, double& o_fz, double& o_oix, double& o_oiy, double& o_oiz,
+    double mmin, double dT, double anom, double& o_fx, double& o_fy, double& o_fz, double& o_oix, double& o_oiy, double& o_oiz,
     double& o_ojx, double& o_ojy, double& o_ojz, double& o_kc, double& o_heat, double& o_conducted, double& o_frx,
     double& o_fry, double& o_frz, double& o_nx, double& o_ny, double& o_nz, double& o_lev_i, double& o_lev_j) {
   Vec3 f = Vec3{gx, gy, gz} * peff;
@@ -570,13 +572,18 @@ template <bool kMinimumStick>
   f += nrm * (closing ? fvisc : 0.0);
   o_heat = closing ? hvisc : 0.0;
   o_conducted = L.conductivity * A * inv_dist * dT * L.dt;
-  // Contact friction (eqs 5.30-5.42) on i; minus it on j, at the contact point in the plane of
-  // the lens circle (contact_point).
-  const double tau_pair = L.friction.shear_stress(peff, tau0);
+  // Contact friction (eqs 5.30-5.42) on i; minus it on j. The Coulomb law: mu_f p_c + tau0 on
+  // the lens area, at the contact point in the plane of the lens circle (contact_point). The
+  // reference law: the pair's mean stress (eq 5.36) on its nominal area (eqs 5.31, 5.37), with the
+  // slip of the centres (eqs 5.38-5.40): levers 0, so the slip has no rotational part, the force
+  // exerts no torque and the stick compliance K below is 1/m_i + 1/m_j.
+  const double tau_pair = kReferenceLaw ? tau0 : ContactFriction::coulomb_stress(L.friction.coulomb_coefficient, peff, tau0);
   const double tau = tau_pair * L.friction_on;
+  const double A_friction = kReferenceLaw ? anom : A;
   const double ri = rdi, rj = rdj, d2 = dist * dist;
   // (the contact point as in contact_point_at, kept in scalars: a struct copy does not vectorise)
-  const double lev_i = (d2 + ri * ri - rj * rj) * (0.5 * inv_dist), lev_j = (d2 + rj * rj - ri * ri) * (0.5 * inv_dist);
+  const double lev_i = kReferenceLaw ? 0.0 : (d2 + ri * ri - rj * rj) * (0.5 * inv_dist);
+  const double lev_j = kReferenceLaw ? 0.0 : (d2 + rj * rj - ri * ri) * (0.5 * inv_dist);
   const Vec3 rci = nrm * lev_i, rcj = nrm * (-lev_j);
   const Vec3 wi{wix, wiy, wiz}, wj{wjx, wjy, wjz};
   const Vec3 vt = contact_slip(nrm, rci, rcj, vi, wi, vj, wj);
@@ -594,7 +601,7 @@ template <bool kMinimumStick>
   const double m_shared = 1.0 / (K * busy);
   double m_stick = m_shared;
   if constexpr (kMinimumStick) m_stick = mmin;
-  const FrictionResult r = ContactFriction::force(tau, A, vt, m_stick, L.dt);
+  const FrictionResult r = ContactFriction::force(tau, A_friction, vt, m_stick, L.dt);
   const bool slides = r.power > 0;
   const Vec3 fr{slides ? r.force.x : 0.0, slides ? r.force.y : 0.0, slides ? r.force.z : 0.0};
   f += fr;
@@ -615,7 +622,7 @@ template <bool kMinimumStick>
 struct PairTypes {
   double imi, imj, iix, iiy, iiz, ijx, ijy, ijz, tau0, mred, mmin;
 };
-template <bool kMinimumStick, bool kUniform>
+template <bool kMinimumStick, bool kUniform, bool kReferenceLaw>
 void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std::size_t n, const PairTypes& types) {
   const ContactLaws L = laws;  // (a local copy: loads through the reference do not vectorise)
   const PairTypes U = types;
@@ -670,6 +677,7 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
   const double* __restrict a_mred = st.mred.data();
   const double* __restrict a_mmin = st.mmin.data();
   const double* __restrict a_dT = st.dT.data();
+  const double* __restrict a_anom = st.anom.data();
   double* __restrict b_fx = st.fx.data();
   double* __restrict b_fy = st.fy.data();
   double* __restrict b_fz = st.fz.data();
@@ -692,7 +700,7 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
   double* __restrict b_lev_j = st.lev_j.data();
 #pragma omp simd simdlen(8)
   for (std::size_t c = 0; c < n; ++c)
-    contact_one<kMinimumStick>(L, a_gx[c], a_gy[c], a_gz[c], a_tix[c], a_tiy[c], a_tiz[c], a_tjx[c], a_tjy[c],
+    contact_one<kMinimumStick, kReferenceLaw>(L, a_gx[c], a_gy[c], a_gz[c], a_tix[c], a_tiy[c], a_tiz[c], a_tjx[c], a_tjy[c],
         a_tjz[c], a_area[c], a_reff[c], a_rdi[c], a_rdj[c], a_peff[c], a_bulk[c], a_dx[c], a_dy[c], a_dz[c], a_vix[c],
         a_viy[c], a_viz[c], a_vjx[c], a_vjy[c], a_vjz[c], a_wix[c], a_wiy[c], a_wiz[c], a_wjx[c], a_wjy[c], a_wjz[c],
         a_qiw[c], a_qix[c], a_qiy[c], a_qiz[c], a_qjw[c], a_qjx[c], a_qjy[c], a_qjz[c],
@@ -700,7 +708,7 @@ void contact_block(const ContactLaws& laws, ForceScratch::ContactStage& st, std:
         kUniform ? U.iix : a_iix[c], kUniform ? U.iiy : a_iiy[c], kUniform ? U.iiz : a_iiz[c],
         kUniform ? U.ijx : a_ijx[c], kUniform ? U.ijy : a_ijy[c], kUniform ? U.ijz : a_ijz[c],
         kUniform ? U.tau0 : a_tau0[c], a_busy[c], kUniform ? U.mred : a_mred[c], kUniform ? U.mmin : a_mmin[c], a_dT[c],
-        b_fx[c], b_fy[c], b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c],
+        a_anom[c], b_fx[c], b_fy[c], b_fz[c], b_oix[c], b_oiy[c], b_oiz[c], b_ojx[c], b_ojy[c], b_ojz[c], b_kc[c], b_heat[c],
         b_conducted[c], b_frx[c], b_fry[c], b_frz[c], b_nx[c], b_ny[c], b_nz[c], b_lev_i[c], b_lev_j[c]);
 }
 }  // namespace
@@ -709,10 +717,12 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
                             const std::vector<Material>& materials, double dt, ForceScratch& s) {
   const double w = law.overlap_share;
   // (s.eos_stiffness, each particle's bulk stiffness, comes from compute_overlaps.)
-  bool any_yield = false;
-  for (const Material& m : materials) any_yield = any_yield || m.bingham_yield_stress > 0;
-  const ContactLaws L{w, law.damping_ratio, law.conductivity, dt,
-                      dt > 0 && (law.friction.coulomb_coefficient > 0 || any_yield) ? 1.0 : 0.0, law.friction};
+  bool any_stress = false;
+  for (const Material& m : materials) any_stress = any_stress || m.friction_stress > 0;
+  const bool reference_law = law.friction.law == FrictionLaw::reference;
+  const bool coulomb = !reference_law && law.friction.coulomb_coefficient > 0;
+  const ContactLaws L{w, law.damping_ratio, law.conductivity, dt, dt > 0 && (coulomb || any_stress) ? 1.0 : 0.0,
+                      law.friction};
   const bool minimum_stick = law.friction.stick == StickMass::minimum;
   const int nthreads = omp_get_max_threads();
   if (static_cast<int>(s.contact_stages.size()) < nthreads) s.contact_stages.resize(nthreads);
@@ -770,6 +780,10 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
           same_types &= (s.contact_type[i] == type_i0) & (s.contact_type[j] == type_j0);
           st.busy[c] = static_cast<double>(std::max(1, std::max(s.contacts[i], s.contacts[j])));
           st.dT[c] = p.temperature[j] - p.temperature[i];
+          if (reference_law)  // eqs 5.31, 5.37: the mean of the two particles' nominal areas
+            st.anom[c] = ContactFriction::pair_mean(
+                ContactFriction::nominal_area(types[s.contact_type[i]].radius(), s.contacts[i]),
+                ContactFriction::nominal_area(types[s.contact_type[j]].radius(), s.contacts[j]));
         }
         // the constants of both particles from their types (a particle that does not turn on
         // its own, fixed or in a rigid body, adds no compliance: its inverse moments are 0 there);
@@ -801,12 +815,16 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         //    wherever it falls in its block.
         const std::size_t padded = (n + kLanes - 1) / kLanes * kLanes;
         for (std::size_t c = n; c < padded; ++c) st.copy(0, c);
+        auto block = [&]<bool kMinimum, bool kUniform>() {
+          if (reference_law) contact_block<kMinimum, kUniform, true>(L, st, padded, uniform);
+          else contact_block<kMinimum, kUniform, false>(L, st, padded, uniform);
+        };
         if (same_types) {
-          if (minimum_stick) contact_block<true, true>(L, st, padded, uniform);
-          else contact_block<false, true>(L, st, padded, uniform);
+          if (minimum_stick) block.template operator()<true, true>();
+          else block.template operator()<false, true>();
         } else {
-          if (minimum_stick) contact_block<true, false>(L, st, padded, uniform);
-          else contact_block<false, false>(L, st, padded, uniform);
+          if (minimum_stick) block.template operator()<true, false>();
+          else block.template operator()<false, false>();
         }
         // 3. The results into the records.
         for (std::size_t c = 0; c < n; ++c) {
@@ -873,7 +891,7 @@ void compute_friction_heat(const SlipVelocities& v, double dt, ForceScratch& s) 
     const ContactPoint cp = stored_contact_point(rec);
     const Vec3 gbar = contact_slip(cp, Vec3{v.vx[i], v.vy[i], v.vz[i]}, Vec3{v.wx[i], v.wy[i], v.wz[i]},
                                    Vec3{v.vx[j], v.vy[j], v.vz[j]}, Vec3{v.wx[j], v.wy[j], v.wz[j]});
-    rec.friction_heat = static_cast<float>(-dot(f, gbar) * dt);
+    rec.friction_heat = static_cast<float>(ContactFriction::dissipation(f, gbar, dt));  // eq 5.44
   });
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -168,13 +169,14 @@ struct ForceScratch {
     // inputs: the overlap's gradients, area, radius and directional radii (from the record); the
     // pair's pressure w (P_i + P_j) and bulk stiffness w^2 (K_i + K_j); d = c_j - c_i; both
     // velocities, angular velocities and orientations; inverse masses and inverse principal
-    // moments (0: immovable, does not turn); the yield stress, the larger contact count, the
-    // reduced mass, the smaller mass (for StickMass::minimum only) and the temperature
-    // difference T_j - T_i.
+    // moments (0: immovable, does not turn); the pair's mean material stress (eq 5.36), the
+    // larger contact count, the reduced mass, the smaller mass (for StickMass::minimum only), the
+    // temperature difference T_j - T_i, and the pair's nominal area (eqs 5.31, 5.37; for
+    // FrictionLaw::reference only).
     std::vector<double> gx, gy, gz, tix, tiy, tiz, tjx, tjy, tjz, area, reff, rdi, rdj, peff, bulk, dx, dy, dz;
     std::vector<double> vix, viy, viz, vjx, vjy, vjz, wix, wiy, wiz, wjx, wjy, wjz;
     std::vector<double> qiw, qix, qiy, qiz, qjw, qjx, qjy, qjz, imi, imj, iix, iiy, iiz, ijx, ijy, ijz;
-    std::vector<double> tau0, busy, mred, mmin, dT;
+    std::vector<double> tau0, busy, mred, mmin, dT, anom;
     // outputs: force on i, torques on i and j, stiffness, viscous and conducted heat, the friction
     // force on i and where it acts (unit normal, levers)
     std::vector<double> fx, fy, fz, oix, oiy, oiz, ojx, ojy, ojz, kc, heat, conducted, frx, fry, frz, nx, ny, nz,
@@ -186,7 +188,7 @@ struct ForceScratch {
                         &st.viz, &st.vjx, &st.vjy, &st.vjz, &st.wix, &st.wiy, &st.wiz, &st.wjx, &st.wjy, &st.wjz,
                         &st.qiw, &st.qix, &st.qiy, &st.qiz, &st.qjw, &st.qjx, &st.qjy, &st.qjz, &st.imi, &st.imj,
                         &st.iix, &st.iiy, &st.iiz, &st.ijx, &st.ijy, &st.ijz, &st.tau0, &st.busy, &st.mred, &st.mmin,
-                        &st.dT, &st.fx, &st.fy, &st.fz, &st.oix, &st.oiy, &st.oiz, &st.ojx, &st.ojy, &st.ojz, &st.kc,
+                        &st.dT, &st.anom, &st.fx, &st.fy, &st.fz, &st.oix, &st.oiy, &st.oiz, &st.ojx, &st.ojy, &st.ojz, &st.kc,
                         &st.heat, &st.conducted, &st.frx, &st.fry, &st.frz, &st.nx, &st.ny, &st.nz, &st.lev_i,
                         &st.lev_j};
     }
@@ -215,7 +217,10 @@ struct ForceScratch {
     double inv_inertial_mass;       // 1 / inertial_mass, 0 for an immovable particle
     double iix, iiy, iiz;           // inverse principal moments; 0 for a particle that does not
                                     // turn on its own at its contacts (fixed, in a rigid body)
-    double tau0;                    // its material's Bingham yield stress
+    double tau0;                    // its material's contact shear stress (Material::friction_stress)
+    // Its radius h for the nominal contact area of eq 5.31: the largest semi-axis (a fabric
+    // particle's in-plane h1 = h3, whose pi h^2 is its section in the fabric's plane).
+    double radius() const { return 1.0 / std::sqrt(std::min({inv_a2, inv_b2, inv_c2})); }
     // All of it, for comparing types by value.
     std::array<double, 9> key() const { return {inv_a2, inv_b2, inv_c2, inertial_mass, inv_inertial_mass, iix, iiy, iiz, tau0}; }
   };
@@ -235,8 +240,8 @@ struct ForceScratch {
 struct ContactLaw {
   double overlap_share = 0.5;   // fraction of a pair's overlap charged to each particle (model.md)
   double damping_ratio = 0.2;   // pairwise artificial viscosity in compression, fraction of critical
-  // Velocity-dependent friction on every contact (eqs 5.30-5.42): the Coulomb coefficient and the
-  // stick rule here, each material's Bingham yield stress in Material::bingham_yield_stress.
+  // Velocity-dependent friction on every contact (eqs 5.30-5.42): the law, the Coulomb
+  // coefficient and the stick rule here, each material's shear stress in Material::friction_stress.
   ContactFriction friction;
   // Pairwise heat conduction between particles in contact (eq 4.47): the heat flow from j to i is
   // k A (T_j - T_i) / |c_j - c_i|, k in energy/(us cm K) (1 W/(m K) = 1e-13). Not to clamped particles.
@@ -266,13 +271,15 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
 // The bulk stiffness alone, for every particle (initial state).
 void update_eos_stiffness(const ParticleState& p, const std::vector<Material>& materials, ForceScratch& s);
 // Pass 2: contact forces and torques from the pressures, F_i = share (P_i + P_j) dO/dc_j, plus the
-// pairwise viscosity and the contact friction (eqs 5.30-5.42, with its torques r_c x f); adds to
+// pairwise viscosity and the contact friction (eqs 5.30-5.42: the Coulomb law with its torques
+// r_c x f, or the reference law at the centres; friction.hpp); adds to
 // p.fx..p.tz and the per-particle stiffness, sets this step's viscous heat and each slot's
 // friction force (its heat follows in compute_friction_heat, once all forces are known).
 void compute_contact_forces(ParticleState& p, const NeighborList& nl, const ContactLaw& law,
                             const std::vector<Material>& materials, double dt, ForceScratch& s);
 // The heat of this step's friction (eqs 5.43-5.44): each pair's friction force times the pair's
-// mean slip over the coming step, at the contact point pass 2 stored with the force (each
+// mean slip over the coming step, at the contact point pass 2 stored with the force (the centres
+// for the reference law: its levers are 0; each
 // particle's share: friction_heat_of). Runs after the second half kick, on v(n+1) and the
 // matching angular velocities (Simulation::kick): in velocity Verlet,
 // v(n+3/2) = v(n+1/2) + F(n+1) dt / m exactly, so v(n+1) is the mean velocity of the coming step

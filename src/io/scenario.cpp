@@ -265,7 +265,8 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
                                    s.projectile.chisel_flat_cm, s.projectile.diameter_cm));
   }
   {  // [physics]
-    TableReader r(root["physics"].as_table(), source, "physics");
+    const toml::table* pt = root["physics"].as_table();
+    TableReader r(pt, source, "physics");
     r.get("rotational_kappa", s.physics.rotational_kappa, 0.0, 100.0);
     r.get("contact_damping_ratio", s.physics.contact_damping_ratio, 0.0, 2.0);
     r.get("overlap_share", s.physics.overlap_share, 0.0, 1.0, true);
@@ -277,7 +278,21 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("threshold_strain_rate_per_s", s.physics.threshold_strain_rate_per_s, 0.0, 1e12);
     r.get("melt_failure", s.physics.melt_failure);
     r.get("initial_temperature_k", s.physics.initial_temperature_k, 0.0, 5000.0, true);
+    r.choice("friction_law", s.physics.friction_law, {"coulomb", "reference"});
+    // The law's own defaults: the reference law has no coefficient, and its stick mass is
+    // min(m_i, m_j) (eq 5.35).
+    const bool reference_law = s.physics.friction_law == "reference";
+    if (reference_law) {
+      s.physics.friction_coefficient = 0;
+      s.physics.friction_stick_mass = "minimum";
+    }
     r.get("friction_coefficient", s.physics.friction_coefficient, 0.0, 5.0);
+    if (reference_law && s.physics.friction_coefficient > 0)
+      throw InputError(fmt::format("{}: key 'physics.friction_coefficient' = {} is the Coulomb law's, and "
+                                   "physics.friction_law = \"reference\" has none (set it to 0 or remove it)",
+                                   where(source, pt->get("friction_coefficient")->source()),
+                                   s.physics.friction_coefficient));
+    r.get("friction_stress_mpa", s.physics.friction_stress_mpa, 0.0, 1e5);
     r.get("thermal_conductivity_w_mk", s.physics.thermal_conductivity_w_mk, 0.0, 1e6);
     r.get("bingham_yield_stress_mpa", s.physics.bingham_yield_stress_mpa, 0.0, 1e5);
     r.choice("friction_stick_mass", s.physics.friction_stick_mass, {"effective", "minimum"});
@@ -405,7 +420,9 @@ std::string Scenario::resolved_toml() const {
                                   {"threshold_strain_rate_per_s", physics.threshold_strain_rate_per_s},
                                   {"melt_failure", physics.melt_failure},
                                   {"initial_temperature_k", physics.initial_temperature_k},
+                                  {"friction_law", physics.friction_law},
                                   {"friction_coefficient", physics.friction_coefficient},
+                                  {"friction_stress_mpa", physics.friction_stress_mpa},
                                   {"thermal_conductivity_w_mk", physics.thermal_conductivity_w_mk},
                                   {"bingham_yield_stress_mpa", physics.bingham_yield_stress_mpa},
                                   {"friction_stick_mass", physics.friction_stick_mass}});

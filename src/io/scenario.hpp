@@ -70,15 +70,24 @@ struct Scenario {
     double threshold_strain_rate_per_s = 0.0;  // eps_dot_0 of eq 4.55
     bool melt_failure = true;            // damage once the melt/char temperature is reached
     double initial_temperature_k = 293;
-    // Contact friction (eqs 5.30-5.42, docs/physics.md "STF"): Coulomb coefficient of Kevlar
-    // yarn on yarn, on every contact (yarn, layer, projectile).
+    // Contact friction on every contact (yarn, layer, projectile; eqs 5.30-5.42, docs/physics.md
+    // "Friction"): "coulomb" (weft's: mu_f p_c + tau at the contact point) or "reference" (eqs
+    // 5.30-5.40 as printed: tau on eq 5.31's nominal area, at the centres).
+    std::string friction_law = "coulomb";
+    // The Coulomb law's coefficient of Kevlar yarn on yarn; the reference law has none (its
+    // resolved value is 0, and a positive one is an error).
     double friction_coefficient = 0.23;
+    // Neat fabric's contact shear stress tau (eq 5.36), MPa, in either law; ignored for STF fabric
+    // (its tau is bingham_yield_stress_mpa). The reference prints no value; its chapter-4 model
+    // has no friction.
+    double friction_stress_mpa = 0.0;
     // Bingham yield stress tau0 (eq 5.41, eta = 0) of STF fabric's contacts, MPa; ignored for neat
     // fabric. Provisional: section 5.4's "ten times the neat pull-out load" at the model's typical
     // loaded crossing pressure, 9 x 0.23 x 190 MPa (docs/physics.md "STF").
     double bingham_yield_stress_mpa = 400.0;
     // Stick-regime mass of the friction law: "effective" (the pair's effective mass: never
-    // reverses the slip) or "minimum" (min(m_i, m_j), eq 5.35 as printed).
+    // reverses the slip) or "minimum" (min(m_i, m_j), eq 5.35 as printed). Default: the law's own,
+    // "effective" for "coulomb", "minimum" for "reference".
     std::string friction_stick_mass = "effective";
     double thermal_conductivity_w_mk = 0.04;  // pairwise conduction (Kevlar 49, DuPont data sheet)
   } physics;

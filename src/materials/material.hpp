@@ -18,7 +18,9 @@ struct Material {
   double melt_temperature = 0;  // K
   double specific_heat = 0;     // energy/(g K) = Mbar cm^3/(g K) (a mixture's: eq 5.15)
   double thermal_expansion = 0; // 1/K
-  double bingham_yield_stress = 0;  // Mbar: tau0 of eq 5.41 (eta = 0) on this material's contacts (STF)
+  // Mbar: the shear stress tau^(i) of this material's contacts (eq 5.36): STF's Bingham yield
+  // stress tau0 (eq 5.41, eta = 0), neat Kevlar's physics.friction_stress_mpa, 0 for the metals
+  double friction_stress = 0;
   EquationOfState eos;
 };
 

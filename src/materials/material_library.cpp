@@ -76,7 +76,7 @@ Material stf_kevlar(const StfComposition& c, double bingham_yield_stress_mbar) {
   m.thermal_expansion = 0;
   const Material* parts[3] = {&k, &si, &peg};
   for (int p = 0; p < 3; ++p) m.thermal_expansion += mix.volume_fraction(p) * parts[p]->thermal_expansion;
-  m.bingham_yield_stress = bingham_yield_stress_mbar;
+  m.friction_stress = bingham_yield_stress_mbar;  // tau0 of eq 5.41 (eta = 0): its contacts' shear stress
   m.eos = EquationOfState::of(std::move(mix));
   return m;
 }

@@ -308,10 +308,10 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
              sim.dt(), threads);
     const Material& fm = sim.materials[0];
     fmt::print(stderr, "weft: fabric {} | yarn scale {}{} | areal density {:.5f} g/cm2, bar V0 {:.4e} cm3 | "
-               "friction mu_f {:.3f}, tau0 {:.4g} MPa, stick mass {}\n",
+               "friction law {}, mu_f {:.3f}, tau {:.4g} MPa, stick mass {}\n",
                fm.name, s.fabric.yarn_scale, s.fabric.yarn_scale == 1 ? " (reference geometry)" : " (coarse: lengths x k)",
-               g.areal_density, g.solid_volume, sim.params.contact.friction.coulomb_coefficient,
-               fm.bingham_yield_stress * units::mbar_to_mpa, s.physics.friction_stick_mass);
+               g.areal_density, g.solid_volume, s.physics.friction_law, sim.params.contact.friction.coulomb_coefficient,
+               fm.friction_stress * units::mbar_to_mpa, s.physics.friction_stick_mass);
     if (fm.eos.kind == EosKind::mixture) {
       const MixtureEos& mx = fm.eos.mixture;
       std::string parts;

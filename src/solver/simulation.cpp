@@ -136,8 +136,11 @@ Simulation::Simulation(const Scenario& s) {
   // its contacts; the yarn's elastic and strength constants stay Kevlar's).
   const bool stf = s.fabric.treatment == "stf";
   const StfComposition composition;
-  const Material fabric = stf ? stf_kevlar(composition, s.physics.bingham_yield_stress_mpa * units::mpa_to_mbar)
-                              : kevlar_km2();
+  Material fabric = stf ? stf_kevlar(composition, s.physics.bingham_yield_stress_mpa * units::mpa_to_mbar)
+                        : kevlar_km2();
+  // Neat fabric's contact shear stress (eq 5.36's tau^(i); the reference prints none, and its
+  // chapter-4 model has no friction: 0 by default).
+  if (!stf) fabric.friction_stress = s.physics.friction_stress_mpa * units::mpa_to_mbar;
   materials.push_back(fabric);
   materials.push_back(material_by_name(s.projectile.material));
   // STF fabric carries the fluid's mass (areal density x alpha; model.md), while the bars' V0
@@ -157,6 +160,7 @@ Simulation::Simulation(const Scenario& s) {
 
   params.contact.overlap_share = s.physics.overlap_share;
   params.contact.damping_ratio = s.physics.contact_damping_ratio;
+  params.contact.friction.law = s.physics.friction_law == "reference" ? FrictionLaw::reference : FrictionLaw::coulomb;
   params.contact.friction.coulomb_coefficient = s.physics.friction_coefficient;
   params.contact.friction.stick = s.physics.friction_stick_mass == "minimum" ? StickMass::minimum : StickMass::effective;
   params.contact.conductivity = s.physics.thermal_conductivity_w_mk * 1e-13;
@@ -255,7 +259,7 @@ void Simulation::initialize() {
                                          turns * particles.inv_ix[i],
                                          turns * particles.inv_iy[i],
                                          turns * particles.inv_iz[i],
-                                         materials.at(static_cast<std::size_t>(particles.material[i])).bingham_yield_stress};
+                                         materials.at(static_cast<std::size_t>(particles.material[i])).friction_stress};
     scratch.contact_type[i] = scratch.intern(type, type_index);
     particles.failure_strain[i] = params.failure.eps_f0;
     particles.temperature[i] = params.initial_temperature;
