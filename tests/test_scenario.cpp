@@ -104,3 +104,38 @@ TEST(Scenario, TheFrictionLawBringsItsOwnDefaultsAndExplicitKeysWin) {
   EXPECT_NE(error_of("[physics]\nfriction_law = \"viscous\"\n").find("physics.friction_law"), std::string::npos);
   EXPECT_NE(error_of("[physics]\nfriction_stress_mpa = -1\n").find("physics.friction_stress_mpa"), std::string::npos);
 }
+
+// physics.model: "weft" is weft's own choices; "reference" every choice as the reference printed
+// it (docs/physics.md "Model presets"); keys given explicitly win, and scenario.resolved.toml
+// shows each resolved value.
+TEST(Scenario, TheModelPresetSetsTheReferencesChoicesAndExplicitKeysWin) {
+  const Scenario w = Scenario::from_string("", "s.toml");
+  EXPECT_EQ(w.physics.model, "weft");
+  EXPECT_EQ(w.fabric.spec.mass_model, "areal_density");
+  EXPECT_EQ(w.physics.friction_law, "coulomb");
+  const Scenario r = Scenario::from_string("[physics]\nmodel = \"reference\"\n", "s.toml");
+  EXPECT_EQ(r.fabric.spec.mass_model, "ellipsoid");
+  EXPECT_EQ(r.physics.friction_law, "reference");
+  EXPECT_EQ(r.physics.friction_coefficient, 0.0);
+  EXPECT_EQ(r.physics.friction_stick_mass, "minimum");
+  EXPECT_EQ(r.physics.friction_stress_mpa, 0.0);  // no friction on neat fabric
+  const std::string t = r.resolved_toml();
+  for (const char* key : {"model = 'reference'", "mass_model = 'ellipsoid'", "friction_law = 'reference'",
+                          "friction_coefficient = 0", "friction_stick_mass = 'minimum'", "friction_stress_mpa = 0"})
+    EXPECT_NE(t.find(key), std::string::npos) << key << "\n" << t;
+  EXPECT_EQ(Scenario::from_string(t, "resolved.toml").resolved_toml(), t);
+  // explicit keys win, in either table and from the command line
+  const Scenario o = Scenario::from_string("[fabric]\nmass_model = \"areal_density\"\n[physics]\nmodel = \"reference\"\n",
+                                           "s.toml", {"physics.friction_law=coulomb", "fabric.yarn_scale=2"});
+  EXPECT_EQ(o.fabric.spec.mass_model, "areal_density");
+  EXPECT_EQ(o.physics.friction_law, "coulomb");
+  EXPECT_DOUBLE_EQ(o.physics.friction_coefficient, 0.23);  // the Coulomb law's own default
+  EXPECT_EQ(o.physics.friction_stick_mass, "effective");
+  // and the model's mass cannot have coarse yarns unless the mass model is set
+  std::string err = error_of("[physics]\nmodel = \"reference\"\n", {"fabric.yarn_scale=2"});
+  EXPECT_NE(err.find("physics.model = \"reference\""), std::string::npos) << err;
+  EXPECT_NE(err.find("fabric.mass_model = \"areal_density\""), std::string::npos) << err;
+  err = error_of("[physics]\nmodel = \"paper\"\n");
+  EXPECT_NE(err.find("physics.model"), std::string::npos) << err;
+  EXPECT_NE(err.find("s.toml:2"), std::string::npos) << err;
+}

@@ -182,10 +182,17 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
       throw InputError(fmt::format("{}: 'name' must be non-empty and contain no '/'", where(source, n->source())));
   }
 
+  // The model preset first (physics.model): it fills the defaults of keys in [fabric] and
+  // [physics]; a key given explicitly wins over it.
+  const std::vector<std::string> models = {"weft", "reference"};
+  TableReader(root["physics"].as_table(), source, "physics").choice("model", s.physics.model, models);
+  const bool reference_model = s.physics.model == "reference";
   {  // [fabric]
-    TableReader r(root["fabric"].as_table(), source, "fabric");
+    const toml::table* ft = root["fabric"].as_table();
+    TableReader r(ft, source, "fabric");
     r.choice("preset", s.fabric.preset, {"style706"});
     s.fabric.spec = fabric_preset(s.fabric.preset);
+    if (reference_model) s.fabric.spec.mass_model = "ellipsoid";  // the reference's particle mass (model.md)
     r.get("layers", s.fabric.layers, 1, 64);
     r.choice("treatment", s.fabric.treatment, {"neat", "stf"});
     r.get("multilayer_as_one", s.fabric.multilayer_as_one, 1, 36);
@@ -198,6 +205,15 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("fiber_density_g_cm3", s.fabric.spec.fiber_density_g_cm3, 0.0, 30.0, true);
     r.choice("mass_model", s.fabric.spec.mass_model, {"areal_density", "ellipsoid"});
     r.finish();
+    if (s.fabric.yarn_scale > 1 && s.fabric.spec.mass_model == "ellipsoid") {
+      const bool given = ft && ft->contains("mass_model");
+      throw InputError(fmt::format(
+          "{}: fabric.yarn_scale = {} needs fabric.mass_model = \"areal_density\", and {} (the ellipsoid's mass "
+          "would grow with the scale)",
+          source, s.fabric.yarn_scale,
+          given ? "fabric.mass_model is \"ellipsoid\""
+                : "physics.model = \"reference\" makes it \"ellipsoid\" unless it is set"));
+    }
   }
   {  // [target]
     TableReader r(root["target"].as_table(), source, "target");
@@ -267,6 +283,7 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
   {  // [physics]
     const toml::table* pt = root["physics"].as_table();
     TableReader r(pt, source, "physics");
+    r.choice("model", s.physics.model, models);  // (read first, above)
     r.get("rotational_kappa", s.physics.rotational_kappa, 0.0, 100.0);
     r.get("contact_damping_ratio", s.physics.contact_damping_ratio, 0.0, 2.0);
     r.get("overlap_share", s.physics.overlap_share, 0.0, 1.0, true);
@@ -278,6 +295,7 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("threshold_strain_rate_per_s", s.physics.threshold_strain_rate_per_s, 0.0, 1e12);
     r.get("melt_failure", s.physics.melt_failure);
     r.get("initial_temperature_k", s.physics.initial_temperature_k, 0.0, 5000.0, true);
+    if (reference_model) s.physics.friction_law = "reference";  // eqs 5.30-5.40 as printed
     r.choice("friction_law", s.physics.friction_law, {"coulomb", "reference"});
     // The law's own defaults: the reference law has no coefficient, and its stick mass is
     // min(m_i, m_j) (eq 5.35).
@@ -410,7 +428,7 @@ std::string Scenario::resolved_toml() const {
                                      {"spin", projectile.spin}, {"spin_turns_per_cm", projectile.spin_turns_per_cm},
                                      {"surface_spacing_cm", projectile.surface_spacing_cm},
                                      {"standoff_cm", projectile.standoff_cm}});
-  t.insert("physics", toml::table{{"rotational_kappa", physics.rotational_kappa},
+  t.insert("physics", toml::table{{"model", physics.model}, {"rotational_kappa", physics.rotational_kappa},
                                   {"contact_damping_ratio", physics.contact_damping_ratio},
                                   {"overlap_share", physics.overlap_share}, {"damage_steps", physics.damage_steps},
                                   {"rate_dependent_failure", physics.rate_dependent_failure},

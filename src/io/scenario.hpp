@@ -59,6 +59,10 @@ struct Scenario {
   } projectile;
 
   struct Physics {
+    // The model preset (docs/physics.md "Model presets"): "weft" (weft's own choices) or
+    // "reference" (every choice as the reference printed it: fabric.mass_model = "ellipsoid",
+    // friction_law = "reference"). It sets the defaults of those keys; keys given explicitly win.
+    std::string model = "weft";
     double rotational_kappa = 0.1;       // kappa of eq 4.33 (docs/physics.md)
     double contact_damping_ratio = 0.2;  // pairwise artificial viscosity
     double overlap_share = 0.5;          // fraction of a pair overlap charged to each particle

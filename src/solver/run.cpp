@@ -307,9 +307,9 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
              g.particle_mass, sim.materials[0].youngs_modulus, sim.params.failure.eps_f0, sim.params.failure.eps_f_max,
              sim.dt(), threads);
     const Material& fm = sim.materials[0];
-    fmt::print(stderr, "weft: fabric {} | yarn scale {}{} | areal density {:.5f} g/cm2, bar V0 {:.4e} cm3 | "
+    fmt::print(stderr, "weft: model {} | fabric {} | yarn scale {}{} | areal density {:.5f} g/cm2, bar V0 {:.4e} cm3 | "
                "friction law {}, mu_f {:.3f}, tau {:.4g} MPa, stick mass {}\n",
-               fm.name, s.fabric.yarn_scale, s.fabric.yarn_scale == 1 ? " (reference geometry)" : " (coarse: lengths x k)",
+               s.physics.model, fm.name, s.fabric.yarn_scale, s.fabric.yarn_scale == 1 ? " (reference geometry)" : " (coarse: lengths x k)",
                g.areal_density, g.solid_volume, s.physics.friction_law, sim.params.contact.friction.coulomb_coefficient,
                fm.friction_stress * units::mbar_to_mpa, s.physics.friction_stick_mass);
     if (fm.eos.kind == EosKind::mixture) {
