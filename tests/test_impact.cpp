@@ -14,11 +14,13 @@ namespace {
 // A 1 cm x 1 cm patch of Style 706 fixed on two edges, struck by a 0.1 g, 3 mm steel cylinder:
 // small enough for a test, and its outcomes are not in doubt (at 30 m/s the yarns' strain energy
 // capacity far exceeds the 0.045 J of the projectile; at 600 m/s failure is immediate).
-Scenario small_patch(double v_m_s, double end_us) {
+Scenario small_patch(double v_m_s, double end_us, std::vector<std::string> sets = {}) {
+  sets.push_back("projectile.velocity_m_s=" + std::to_string(v_m_s));
+  sets.push_back("run.end_time_us=" + std::to_string(end_us));
   Scenario s = Scenario::from_string(test::test_patch_toml("test_patch") + R"(shape = "flat_cylinder"
 [output]
 history_interval_us = 1.0
-)", "test_patch.toml", {"projectile.velocity_m_s=" + std::to_string(v_m_s), "run.end_time_us=" + std::to_string(end_us)});
+)", "test_patch.toml", sets);
   return s;
 }
 RunOptions quiet() {
@@ -199,26 +201,31 @@ TEST(Impact, HowTheLoopsAreCutAmongTheThreadsChangesNoResult) {
 // One run on one thread and one on two are the same to the bit through contact, compression,
 // heating and failure. (Each Mie-Grueneisen or mixture compression update takes one vectorised
 // loop wherever it falls, CompressionStage: a particle updated on its own rounds differently.)
+// The same with the reference model (the reference friction law, on a neat shear stress so that
+// it acts: its nominal areas are staged per pair from the particles' contact counts).
 TEST(Impact, TheNumberOfThreadsChangesNoResult) {
   if (omp_get_max_threads() < 2) GTEST_SKIP() << "needs two OpenMP threads";
   const int threads = omp_get_max_threads();
-  const Scenario s = small_patch(600, 30);
-  omp_set_num_threads(1);
-  Simulation one(s);
-  omp_set_num_threads(2);
-  Simulation two(s);
-  ASSERT_GT(one.particles.size(), 8 * ThreadSplit::kGrain);
-  for (int k = 0; k < 400; ++k) {
+  const Scenario reference = small_patch(600, 30, {"physics.model=reference", "physics.friction_stress_mpa=50"});
+  ASSERT_EQ(reference.physics.friction_law, "reference");
+  for (const Scenario& s : {small_patch(600, 30), reference}) {
     omp_set_num_threads(1);
-    one.step();
+    Simulation one(s);
     omp_set_num_threads(2);
-    two.step();
-    ASSERT_EQ(one.translational_kinetic(), two.translational_kinetic()) << "step " << k;
+    Simulation two(s);
+    ASSERT_GT(one.particles.size(), 8 * ThreadSplit::kGrain);
+    for (int k = 0; k < 400; ++k) {
+      omp_set_num_threads(1);
+      one.step();
+      omp_set_num_threads(2);
+      two.step();
+      ASSERT_EQ(one.translational_kinetic(), two.translational_kinetic()) << s.physics.model << ", step " << k;
+    }
+    omp_set_num_threads(threads);
+    expect_same_state(one, two);
+    const EnergyLedger e = one.energy();
+    EXPECT_GT(e.dissipated_friction, 0) << s.physics.model;
+    EXPECT_GT(e.dissipated_damage, 0) << s.physics.model;
+    EXPECT_GT(one.failed_particles(), 0) << s.physics.model;
   }
-  omp_set_num_threads(threads);
-  expect_same_state(one, two);
-  const EnergyLedger e = one.energy();
-  EXPECT_GT(e.dissipated_friction, 0);
-  EXPECT_GT(e.dissipated_damage, 0);
-  EXPECT_GT(one.failed_particles(), 0);
 }
