@@ -307,9 +307,10 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("friction_coefficient", s.physics.friction_coefficient, 0.0, 5.0);
     if (reference_law && s.physics.friction_coefficient > 0)
       throw InputError(fmt::format("{}: key 'physics.friction_coefficient' = {} is the Coulomb law's, and "
-                                   "physics.friction_law = \"reference\" has none (set it to 0 or remove it)",
+                                   "physics.friction_law = \"reference\"{} has none (set it to 0 or remove it)",
                                    where(source, pt->get("friction_coefficient")->source()),
-                                   s.physics.friction_coefficient));
+                                   s.physics.friction_coefficient,
+                                   pt->contains("friction_law") ? "" : " (from physics.model = \"reference\")"));
     r.get("friction_stress_mpa", s.physics.friction_stress_mpa, 0.0, 1e5);
     r.get("thermal_conductivity_w_mk", s.physics.thermal_conductivity_w_mk, 0.0, 1e6);
     r.get("bingham_yield_stress_mpa", s.physics.bingham_yield_stress_mpa, 0.0, 1e5);
