@@ -144,12 +144,15 @@ FabricAhead FabricAheadProbe::probe(const Simulation& sim) {
 bool StopRule::after_step(Simulation& sim, bool observed) {
   auto& st = state;
   const double t = sim.time();
+  const bool was_past = st.past;
   st.past = sim.projectile_nose_depth() > pass_depth_;
   if (!st.past) {
     st.clear_since = -1;
     return false;
   }
-  if (!observed || t < st.next_probe - 1e-12) return false;
+  // A look is due on the steps wants_look() named before they ran (past before the step too), so
+  // a run that continues its steps looks at the same times as one that observes every step.
+  if (!was_past || !observed || t < st.next_probe - 1e-12) return false;
   look(sim);
   if (st.ahead.attached > 0) {
     st.clear_since = -1;
