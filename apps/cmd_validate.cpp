@@ -24,17 +24,36 @@ struct Opts {
   std::vector<std::string> overrides;
   int max_cases = 0, jobs = 0, threads = 0;
   double end_time_us = 0;
-  bool reuse = false, dry_run = false, quiet = false, json = false;
+  bool reuse = false, dry_run = false, quiet = false, json = false, allow_coarse_yarns = false;
   std::string command;
 };
 
 std::string f1(double x) { return std::isfinite(x) ? fmt::format("{:.1f}", x) : std::string("-"); }
+
+// Coarse yarns (fabric.yarn_scale > 1) are a cheaper, lower-fidelity model, not the reference's
+// resolution: they shift the FSP residual velocities by more than the errors a validation judges
+// (docs/analysis.md "Yarn scale, measured"), so a validation runs them only when asked to.
+void refuse_coarse_yarns(const Opts& o) {
+  if (o.allow_coarse_yarns) return;
+  for (const auto& s : o.overrides) {
+    const auto eq = s.find('=');
+    if (s.substr(0, eq) != "fabric.yarn_scale" || eq == std::string::npos) continue;
+    const std::string k = s.substr(eq + 1);
+    if (k != "1")
+      throw weft::InputError(fmt::format(
+          "weft validate: --set fabric.yarn_scale={} runs coarse yarns, which lower the FSP residual velocities "
+          "by 7-30 m/s and are not validation (docs/analysis.md \"Yarn scale, measured\"); add "
+          "--allow-coarse-yarns to run them anyway",
+          k));
+  }
+}
 
 int cmd_validate(const Opts& o) {
   using namespace analysis;
   std::vector<ValidationCase> cases;
   ReferenceData data;
   ValidationResolution res;
+  refuse_coarse_yarns(o);
   try {
     data = load_reference_data(o.data.empty() ? default_reference_data_dir() : o.data);
     res = validation_resolution(o.resolution);
@@ -144,6 +163,8 @@ Registered register_validate(CLI::App& app) {
   c->add_option("--data", o->data, "reference data folder (default ../shared/reference/data of the source tree)");
   c->add_option("--set", o->overrides, "override a scenario value in every case (table.key=value; repeatable)");
   c->add_flag("--reuse", o->reuse, "reuse finished runs of the same case and scenario in DIR");
+  c->add_flag("--allow-coarse-yarns", o->allow_coarse_yarns,
+              "run with --set fabric.yarn_scale=k > 1 (coarse yarns: not validation; the report says so)");
   c->add_flag("--dry-run", o->dry_run, "list the selected cases and exit");
   c->add_flag("--quiet", o->quiet, "no progress on stderr");
   c->add_flag("--json", o->json, "print the results as JSON");

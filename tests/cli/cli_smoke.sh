@@ -33,5 +33,8 @@ check "v50 with --low above --high exits 2" "[ $rc -eq 2 ]"
 check "validate --dry-run lists the cases" "$weft validate --dry-run | grep -q fsp_L1_v300"
 "$weft" validate fsp --layers 3 --dry-run 2>/dev/null; rc=$?
 check "validate with filters that select nothing exits 2" "[ $rc -eq 2 ]"
+"$weft" validate fsp --set fabric.yarn_scale=2 --dry-run 2>/dev/null; rc=$?
+check "validate refuses coarse yarns unless asked" "[ $rc -eq 2 ]"
+check "validate runs coarse yarns when asked" "$weft validate fsp --set fabric.yarn_scale=2 --allow-coarse-yarns --dry-run | grep -q fsp_L1_v300"
 rm -rf "$tmp"
 exit $fail
