@@ -68,9 +68,10 @@ namespace {
 // shares, over all threads together. Thread t first takes the shares of its own block, in
 // order (block t: about the rows that the particle loops give it, whose cuts ThreadSplit moves
 // by the threads' speeds), then helps the other blocks, taking each one's next share, so the threads
-// finish together. Dealing every share to whichever thread came free (schedule(dynamic)) lost
-// that match: the benchmark ran 14 % slower than with one share per thread, although the
-// checkpoint of the full case ran faster. set: 0 or 1, the counters reset_share_counters zeroed.
+// finish together. Dealing every share to whichever thread came free (schedule(dynamic)) would
+// lose that match, and with it the cache: a thread would take rows whose particles and records
+// another thread's loops left in that thread's cache (docs/performance.md, "Threads and
+// determinism"). set: 0 or 1, the counters reset_share_counters zeroed.
 template <class F>
 inline void deal_shares(ForceScratch& s, int nshares, int set, F&& f) {
   const int spt = ForceScratch::kSharesPerThread;
@@ -187,14 +188,12 @@ namespace {
 // (compression_step, as compression_update does; the mixture's coefficients first, for the whole
 // stage, by MixtureEos::affine_batch). One particle's update is a chain of two divisions and the
 // law's polynomials (the mixture's: a table look-up and a third division as well), which the
-// processor overlapped with only the next few particles' gathers (at the full case's 48 us
-// checkpoint, overlaps and pressures 46.8-47.1 -> 44.1 ns per particle-step on one thread,
-// docs/performance.md, session 26). Every update of these laws takes this loop, whichever block
-// and thread it falls in, so its rounding is the same for any cut of the particles and any
-// number of threads: a vectorised loop and a particle's own update may place the compiler's
-// fused multiply-adds differently (a first version, over a block's particles as selects,
-// differed from compression_update in the last place for about 1 % of them; this one gives the
-// same bits for Mie-Grueneisen on the development host).
+// processor would overlap with only the next few particles' gathers if each were updated in
+// turn; staged, a whole vector of particles divides at once. Every update of these laws
+// takes this loop, whichever block and thread it falls in, so its rounding is the same for any
+// cut of the particles and any number of threads: a vectorised loop and a particle's own update
+// may place the compiler's fused multiply-adds differently (for Mie-Grueneisen the two give the
+// same bits on the development host; tests/test_forces.cpp checks the agreement).
 struct CompressionStage {
   static constexpr std::size_t kLanes = 8, kCapacity = 256;
   std::size_t n = 0;
@@ -337,7 +336,7 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
     // are cut into nshares contiguous shares, balanced by their listed entries
     // (NeighborList::share), more shares than threads, dealt out by deal_shares (each thread its
     // own block first, then helping the others): the VM's two vCPUs differ in memory speed, and
-    // a thread per share waited for the slower one (ForceScratch::pair_shares). A share's
+    // with one share per thread the faster would wait for the slower (ForceScratch::pair_shares). A share's
     // records sit in its arena in particle order, and the later passes take the same shares,
     // arena by arena.
     // No record yet for any slot; a touching pair then names its record in both of its slots
@@ -413,9 +412,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         std::size_t nc = 0;
         // The upper partner j is anywhere in the list's reach (another yarn, another layer): its
         // position and reach are fetched kCandidateAhead pairs ahead, and its orientation and
-        // shape kStageAhead candidates ahead in step 2 (in one process, alternating per step:
-        // overlaps 39.1-39.2 -> 37.2-37.6 ns per particle-step for the first, and a further
-        // 37.3-37.6 -> 35.5-36.8 for the second).
+        // shape kStageAhead candidates ahead in step 2: the hardware prefetcher follows i's
+        // order but cannot guess j's, and each miss would otherwise stall the loop.
         for (std::size_t u = u0; u < u1; ++u) {
           if (u + kCandidateAhead < u1) {
             const std::int32_t ja = up_j[u + kCandidateAhead];
@@ -455,8 +453,8 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
         for (std::size_t c = nc; c < padded; ++c) st.copy(0, c);
         overlap_block(st, padded);
         // 4. A record for each pair that overlaps, named in both of its slots. The overlapping
-        //    ones are picked first without a branch (about half of the candidates overlap, and
-        //    the branch mispredicted).
+        //    ones are picked first without a branch (about half of the candidates overlap, so a
+        //    branch would mispredict).
         std::uint32_t* touching = st.touching.data();
         std::size_t nt = 0;
         for (std::size_t c = 0; c < nc; ++c) {
@@ -510,9 +508,9 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
 
 namespace {
 // Runs body(record) over every record in use, arena by arena (one share of compute_overlaps's
-// rows each), dealt out as compute_overlaps dealt them (deal_shares). (Dealing the records out
-// in chunks of 64 instead was measured slower: contact pass 14.6 -> 17.7 ns on
-// `weft bench --size-cm 7`.)
+// rows each), dealt out as compute_overlaps dealt them (deal_shares), so each thread reads the
+// records it wrote while they are still in its cache; dealing them in small chunks would hand
+// them to the other thread.
 template <class Body>
 inline void for_each_pair(ForceScratch& s, Body&& body) {
   const int narenas = static_cast<int>(s.arena_used.size());
@@ -617,8 +615,8 @@ template <bool kMinimumStick, bool kReferenceLaw>
 }
 // The type constants of a pair's two particles (ForceScratch::ContactType), as pass 2 reads them.
 // A block whose pairs all join the same two types (kUniform; most blocks, with one fabric) takes
-// them as scalars, not staged per pair: contacts 21.0-23.5 -> 19.5-20.5 ns per particle-step at
-// the full case's checkpoint (docs/performance.md).
+// them as scalars, not staged per pair: eleven arrays fewer to fill per pair and to read back in
+// the vector loop.
 struct PairTypes {
   double imi, imj, iix, iiy, iiz, ijx, ijy, ijz, tau0, mred, mmin;
 };
@@ -754,8 +752,8 @@ void compute_contact_forces(ParticleState& p, const NeighborList& nl, const Cont
         for (std::size_t c = 0; c < n; ++c) {
           // The records run in the order of their lower particle i, and the hardware follows
           // it; the upper particle j is anywhere within the list's reach, so its entries are
-          // fetched kStageAhead records ahead (in one process, alternating per step: contacts
-          // 35.1-37.2 -> 32.0-33.1 ns per particle-step; 16 ahead gained less).
+          // fetched kStageAhead records ahead, far enough for the line to arrive before it is
+          // read and near enough to stay in cache.
           if (c + kStageAhead < n) {
             const std::int32_t ja = rec[c + kStageAhead].j;
             for (const double* a : j_arrays) __builtin_prefetch(a + ja);
@@ -902,8 +900,7 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
   // the heat released by this step's damage increase (eq 4.40, eqs 4.48-4.49 with zeta = 1/2).
   // The bars run in the order of their first particle i; the second, j, is anywhere in the
   // particle order (a Morton curve, sort_particles_spatially, not the yarns), so j's entries are
-  // fetched kBarAhead bars ahead (in one process, alternating per step: bars 34.0-34.7 ->
-  // 26.1-27.0 ns per particle-step).
+  // fetched kBarAhead bars ahead: the hardware prefetcher follows i but cannot guess j.
   constexpr std::size_t kBarAhead = 32;
   const std::array<const double*, 9> j_arrays{p.x.data(),  p.y.data(),  p.z.data(),      p.qw.data(),
                                               p.qx.data(), p.qy.data(), p.qz.data(),     p.damage.data(),
@@ -963,8 +960,8 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
     const ForceScratch::BarRecord* __restrict bars = s.bars.data();
     const std::int32_t* __restrict chain_bars = bonds.chain_bars.data();
     // The record of a bar whose first particle is elsewhere is fetched kGatherAhead half-bars
-    // ahead (alternating at the 48 us checkpoint: bars 15.8-16.6 against 16.4-17.6 ns per
-    // particle-step; 32 ahead about the same).
+    // ahead: the records lie in the order of the bars' first particles, so the record of a bar
+    // that i ends lies anywhere in that order, where the hardware prefetcher cannot follow.
     constexpr std::int32_t kGatherAhead = 16;
     const std::int32_t halves = n > 0 ? bonds.offset[n] : 0;
     for (std::size_t i = part.first; i < part.last; ++i) {
@@ -973,8 +970,8 @@ void compute_bar_forces(ParticleState& p, const BondTable& bonds, const Rotation
       double eps_sum = 0, heat = 0;
       for (std::int32_t h = b0; h < b1; ++h) {
         if (h + kGatherAhead < halves) __builtin_prefetch(bars + BondTable::bar_of(bonds.half_bar[h + kGatherAhead]));
-        // (which end i is, from the half-bar itself: reading bi[b] was one more line per bar
-        // whose first particle is elsewhere)
+        // (which end i is, from the half-bar itself: reading bi[b] would be one more line per
+        // bar whose first particle is elsewhere)
         const std::int32_t half = bonds.half_bar[h];
         const ForceScratch::BarRecord& bar = bars[BondTable::bar_of(half)];
         const double sign = BondTable::first_end(half) ? 1.0 : -1.0;

@@ -75,9 +75,8 @@ struct ForceScratch {
     // force is applied as +f and -f from the one rounded value, so linear momentum stays exact;
     // the two torques and the force's moment are rounded apart, so angular momentum holds to
     // 2^-24 of the pair's moments (tests/test_friction.cpp). The overlap's gradients and the lens
-    // radius, pass 1's inputs to pass 2, are single precision too: a record is 160 bytes instead
-    // of 232 (45 bytes per particle less in the full case; contacts 30.2-31.1 -> 27.0-30.0 ns
-    // per particle-step, docs/performance.md).
+    // radius, pass 1's inputs to pass 2, are single precision too, so a record is 160 bytes and
+    // the gathers that read it touch fewer lines (docs/performance.md, "Memory layout").
     float fx, fy, fz;        // force on i (on j: minus it)
     float tix, tiy, tiz;     // torque on i
     float tjx, tjy, tjz;     // torque on j
@@ -91,7 +90,7 @@ struct ForceScratch {
     float nx, ny, nz;         // with it, where it acts: the unit line of centres i -> j and the
     float lev_i, lev_j;       // levers from c_i and c_j (positions do not change before the heat)
     // The other particle of the pair, seen from self (i or j), by arithmetic, not a branch: a
-    // particle's lower and upper partners alternate in its row, and the branch mispredicted.
+    // particle's lower and upper partners alternate in its row, and a branch would mispredict.
     std::int32_t partner(std::int32_t self) const { return static_cast<std::int32_t>(std::int64_t{i} + j - self); }
   };
   static constexpr std::uint32_t kNoRecord = 0xffffffffu;
@@ -207,9 +206,8 @@ struct ForceScratch {
   std::vector<ContactStage> contact_stages;
   // The constants the pair passes read of a particle, per type: a run has a few kinds of particle
   // (each fabric's, the projectile's, fixed ones), so a pair's far particle, anywhere in memory,
-  // costs its type index and lines of a small table where it cost a line in each of nine
-  // per-particle arrays (contacts 26.3-28.1 -> 24.0-25.0 ns per particle-step at the full case's
-  // checkpoint, and 48 bytes per particle less; docs/performance.md). Set once, at set-up
+  // costs its type index and lines of a small table that stays in cache, not a line in each of
+  // nine per-particle arrays (docs/performance.md, "Memory layout"). Set once, at set-up
   // (Simulation::initialize).
   struct ContactType {
     double inv_a2, inv_b2, inv_c2;  // 1/a^2, 1/b^2, 1/c^2 of the body-frame semi-axes

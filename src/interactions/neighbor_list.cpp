@@ -47,8 +47,8 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
   // Sixteen places at a time, in single precision, the exclusions tested in the same registers;
   // the kept particles are compressed into out. The last, partial group is masked, so every place
   // takes the same instructions. (The exclusions are tested here rather than in a scalar loop over
-  // the passing places, where reading each candidate's flags by its index was a large part of the
-  // scan.) Single precision because a fabric's runs of columns mostly fit one group of sixteen,
+  // the passing places, where reading each candidate's flags by its index would be a large part of
+  // the scan.) Single precision because a fabric's runs of columns mostly fit one group of sixteen,
   // where eight doubles would take two. The test stays symmetric to the bit (a rounded
   // difference is minus the other's, and the sums are of the same two terms), and its rounding,
   // a few parts in 1e8 of a distance under a millimetre, is far inside the radii's kSlack.
@@ -253,8 +253,8 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     int b = kBins;  // the lowest bin such that the bins from it up hold at most `most` particles
     while (b > 0 && above + hist[b - 1] <= most) above += hist[--b];
     rcut = std::min(rmax, std::max(rmax * b / kBins, rbody));
-    // (cells only a little smaller leave the rows' runs as many vectors long: in the default
-    // case at 48 us, rcut 0.87 rmax, scanning apart gained nothing)
+    // (cells only a little smaller leave the rows' runs as many vectors long, so scanning the
+    // wide particles apart pays only for cells below kWidePays rmax)
     if (rcut > kWidePays * rmax) rcut = rmax;
     if (rcut < rmax) {
       // the wide particles, in ascending order (each thread its static range, then in thread order)

@@ -12,8 +12,8 @@ namespace weft {
 struct RotationalPenalty {
   double kappa = 0.1;
 
-  // (copysign, not a comparison: the compiler made that a branch, which the random signs of the
-  // integrated quaternions mispredicted; at ei . ej = 0 both signs give the same energy.)
+  // (copysign, not a comparison: the compiler makes that a branch, which the random signs of the
+  // integrated quaternions mispredict; at ei . ej = 0 both signs give the same energy.)
   static Quat aligned(const Quat& ei, const Quat& ej) {
     const double s = std::copysign(1.0, ei.dot(ej));
     return {s * ej.w, s * ej.x, s * ej.y, s * ej.z};

@@ -11,7 +11,7 @@ namespace weft {
 struct TensionBar {
   static constexpr double strain(double l, double l0) { return l / l0 - 1.0; }
   // (a max, not a comparison: near zero strain the bars flip between tension and compression at
-  // random, and the branch the comparison became mispredicted)
+  // random, so the branch of a comparison would mispredict)
   static constexpr double tensile(double eps) { return std::max(eps, 0.0); }
   // Stored strain energy of the bar (energy units).
   static constexpr double energy(double V0, double E, double d, double l, double l0) {

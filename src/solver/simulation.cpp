@@ -21,9 +21,9 @@ namespace {
 // L turns the other way, exactly (cos = (1 - t^2)/(1 + t^2), sin = 2t/(1 + t^2)), and q <- q (1, t e_axis),
 // the products written out. The unit factor 1/sqrt(1 + t^2) of that quaternion is left out: the
 // five factors only scale q, and rotate_free_scalar normalises q once at the end, so the rotor
-// costs one division per sub-rotation and one square root in all, where each sub-rotation took
-// two divisions and a square root (the rotation loop of kick_drift: 547-599 -> 496-513 million
-// cycles in 205 steps of the full case). Plain scalars so the particle loop vectorises.
+// costs one division per sub-rotation and one square root in all, not two divisions and a square
+// root per sub-rotation: these are the slowest operations of kick_drift's rotation loop. Plain
+// scalars so the particle loop vectorises.
 template <int axis>
 [[gnu::always_inline]] inline void sub_rotate(double& qw, double& qx, double& qy, double& qz, double& Lx, double& Ly, double& Lz,
                        double iix, double iiy, double iiz, double h) {
@@ -59,7 +59,7 @@ template <int axis>
 // One free particle's rotational second half kick (kick, and the steps that continue,
 // kick_into_next): L += h R^T tau in the body frame (tb = q^* t q); returns the change of the
 // world angular velocity that goes with it for the friction heat: R diag(1/I) (L + R^T tau h) =
-// omega + R (diag(1/I) R^T tau h) (omega from the shape pass at q(n+1)).
+// omega + R (diag(1/I) R^T tau h) (omega as the drift left it, computed at q(n+1)).
 [[gnu::always_inline]] inline Vec3 second_half_kick_rotation(const Quat& q, double tx, double ty, double tz, double iix,
                                                              double iiy, double iiz, double h, double& Lx, double& Ly,
                                                              double& Lz) {
@@ -126,8 +126,8 @@ inline double stable_omega2(double k, double k_rot, double inv_m, double iix, do
 // The integrator's particle loops are each split in two, translation and rotation: a loop
 // that streams more than about a dozen arrays runs far below the memory's speed here (the
 // hardware prefetcher and the L1 cache's ways, with every array at the same offset from a page),
-// and two loops of 11 and 17 arrays took 5 ns per particle-step less than one of all 27 (each
-// kick alike; docs/performance.md, "Loops of fewer arrays"). The split changes no arithmetic.
+// so two loops of 11 and 17 arrays run faster than one of all 27 (each kick alike;
+// docs/performance.md, "Rules of thumb": loops of fewer arrays). The split changes no arithmetic.
 
 // ---------------------------------------------------------------------------------------------
 // Set-up from a scenario.
@@ -367,14 +367,13 @@ void Simulation::deposit_heat(PhaseClock* clock) {
   compute_friction_heat(v, c_.dt, scratch);
   if (clock) clock->lap(PhaseTimes::friction_heat);
   // The gather of each particle's friction heat waits on its pair records (the pair and its heat,
-  // one cache line since the record's fields were reordered, two for the one record in eight
-  // that straddles a line); the first record of the particle 16 rows on is fetched ahead. In one
-  // process, alternating per step: heat 12.7-13.9 -> 11.4-12.4 ns per particle-step (the same
-  // fetch in contact pass 2's gather made that pass 1-2 ns slower, and was left out).
+  // one cache line, as the record's fields are in the order the gathers read them; two for the
+  // one record in eight that straddles a line); the first record of the particle 16 rows on is
+  // fetched ahead. (Contact pass 2's gather does without such a fetch: there it does not pay.)
   constexpr std::size_t kAhead = 16;
   // Each thread a contiguous range balanced by the listed pairs (NeighborList::share), not an
   // equal count: a rigid body's particles come last and most take little here (a third of the
-  // benchmark patch's particles, and the thread that had them waited for the other).
+  // benchmark patch's particles: the thread that had them would wait for the other).
   // The range's cuts then move by the threads' measured speeds (ThreadSplit, in the same measure
   // of cost). The three sums are summed per grain of particles, then grain by grain.
   const std::size_t grains = grains_of(n);
@@ -625,9 +624,8 @@ void Simulation::set_grain_constants() {
 // kick(h), then kick_drift(hk, hd) of the next step, in one pass over the particles for
 // translation and one for rotation, each value computed as those two compute it (so the numbers
 // are the same to the bit); v(n+1) and omega(n+1) go to scratch.v*_end, w*_end for the friction
-// heat. The two passes read 49 arrays and wrote 25 between them; this one reads 27 and writes 22,
-// and the omega^2 pass before it reads 3 (the kick phases at the full case's 48 us checkpoint:
-// 16.7-19.5 -> 13.4-15.3 ns per particle-step, alternating).
+// heat. Run apart, the two passes would read 49 arrays and write 25 between them; this one reads
+// 27 and writes 22, and the omega^2 pass before it reads 3.
 void Simulation::kick_into_next(double h, double hk, double hd) {
   auto& p = particles;
   const std::size_t n = mobile_end_;
@@ -892,7 +890,7 @@ void Simulation::step(StepEnd end) {
     drift_pending_ = false;
     kick_drift_bodies(0.5 * dt, dt, pending_checksum_);
   } else {
-    kick_drift(0.5 * dt, dt);     // v(n+1/2), L(n+1/2); x(n+1), q(n+1); shape matrices; rigid bodies carry their particles
+    kick_drift(0.5 * dt, dt);     // v(n+1/2), L(n+1/2); x(n+1), q(n+1); omega at q(n+1); rigid bodies carry their particles
   }
   clock.lap(PhaseTimes::kick_drift_shape);
   update_damage();                // criteria from the last strains, eq 4.41-4.43, 4.55

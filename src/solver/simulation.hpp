@@ -196,10 +196,9 @@ class Simulation {
   // The integrator's constants of each grain of the free particles, where every particle of the
   // grain moves on its own and has the same mass and moments (523 of the full case's 582 grains:
   // a fabric's particles are alike); the kick loops then take them as scalars instead of
-  // streaming five arrays and two flags, and a grain's rotation needs no per-particle selects
-  // (kick_into_next 12.4 -> 8.4 ns per particle-step at the full case's 48 us checkpoint). The
+  // streaming five arrays and two flags, and a grain's rotation needs no per-particle selects. The
   // values are the arrays' to the bit, but the compiled scalar path may round differently from the
-  // arrays' path (docs/performance.md). Constants of the particles, set where
+  // arrays' path (docs/performance.md, "Threads and determinism"). Constants of the particles, set where
   // rotational_omega2_max_ is (set_grain_constants).
   struct GrainConstants {
     double inv_mass = 0, mass = 0, inv_ix = 0, inv_iy = 0, inv_iz = 0;
