@@ -2,6 +2,8 @@
 // evaluation, the reference's fitting procedure (eqs 2.2-2.4) and a least-squares fit.
 #include "analysis/residual_velocity_fit.hpp"
 
+#include "analysis/likelihood.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -12,6 +14,7 @@
 #include <limits>
 #include <numeric>
 #include <system_error>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -183,7 +186,8 @@ double model_with_gradient(double vi, double v0, double alpha, double beta,
 }
 
 bool valid_point(const ImpactPoint& p) {
-  return std::isfinite(p.vi_m_s) && std::isfinite(p.vr_m_s) && p.vi_m_s > 0 && p.vr_m_s >= 0;
+  const bool decided = p.outcome.empty() || p.outcome == "perforated" || p.outcome == "stopped";
+  return decided && std::isfinite(p.vi_m_s) && std::isfinite(p.vr_m_s) && p.vi_m_s > 0 && p.vr_m_s >= 0;
 }
 
 std::vector<ImpactPoint> valid_points(const std::vector<ImpactPoint>& points) {
@@ -484,18 +488,379 @@ nlohmann::json number_or_null(double x) {
   return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Constrained fits with profile-likelihood intervals of V50
+// ---------------------------------------------------------------------------------------------
+
+// What the shots of one layer count say by their outcomes alone.
+struct Outcomes {
+  double highest_stop = kNaN, lowest_perforation = kNaN;
+  double min_vi = kNaN, max_vi = kNaN;
+  bool bracketed() const { return std::isfinite(highest_stop) && std::isfinite(lowest_perforation); }
+  // V50 held "between the highest stop and the lowest perforation", in either order (a zone of
+  // mixed results, a stop above a perforation, gives the zone).
+  double bracket_low() const { return std::min(highest_stop, lowest_perforation); }
+  double bracket_high() const { return std::max(highest_stop, lowest_perforation); }
+};
+
+Outcomes outcomes_of(const std::vector<ImpactPoint>& valid, int layers) {
+  Outcomes o;
+  for (const ImpactPoint& p : valid) {
+    if (p.layers != layers) continue;
+    o.min_vi = std::isfinite(o.min_vi) ? std::min(o.min_vi, p.vi_m_s) : p.vi_m_s;
+    o.max_vi = std::isfinite(o.max_vi) ? std::max(o.max_vi, p.vi_m_s) : p.vi_m_s;
+    if (p.vr_m_s > 0)
+      o.lowest_perforation = std::isfinite(o.lowest_perforation) ? std::min(o.lowest_perforation, p.vi_m_s) : p.vi_m_s;
+    else
+      o.highest_stop = std::isfinite(o.highest_stop) ? std::max(o.highest_stop, p.vi_m_s) : p.vi_m_s;
+  }
+  return o;
+}
+
+enum class V0Mode { free, fixed, zero };
+
+// The parameterisation of a constrained fit. The profiled quantity is v = V50 at layer count
+// `profiled`; the free parameters x are, in order: [n (joint)], then for eq 2.1 [u = V0/V50
+// (V0 free)] and ln beta, for Lambert-Jonas a and p. Eq 2.1 in these terms: V0 = u V50 and, from
+// eq 2.6, alpha = V50 / (1 - ln(1 - u) / beta), so every (v, x) in the box meets V0 >= 0,
+// beta > 0 and eq 2.6 exactly.
+struct ConstrainedModel {
+  const std::vector<ImpactPoint>* pts = nullptr;
+  bool lj = false, joint = false;
+  V0Mode v0_mode = V0Mode::free;
+  double v0_fixed = 0;
+  std::map<int, Outcomes> outcomes;  // per layer count
+  std::vector<double> lo, hi;        // box of x
+  std::vector<int> grid;             // multistart grid nodes per coordinate
+
+  ConstrainedModel(const std::vector<ImpactPoint>& valid, bool lambert_jonas, bool joint_fit, V0Mode mode, double v0)
+      : pts(&valid), lj(lambert_jonas), joint(joint_fit), v0_mode(mode), v0_fixed(v0) {
+    for (const ImpactPoint& p : valid) outcomes.emplace(p.layers, Outcomes{});
+    for (auto& [layers, o] : outcomes) o = outcomes_of(valid, layers);
+    if (joint) add(0.0, 2.0, 9);                  // n
+    if (lj) {
+      add(1e-3, 1.0, 10);                         // a
+      add(1.0, 20.0, 12);                         // p
+    } else {
+      if (v0_mode == V0Mode::free) add(0.0, 0.999, 10);     // u = V0 / V50
+      add(std::log(1e-6), std::log(1e4), 16);               // ln beta
+    }
+  }
+  void add(double l, double h, int g) {
+    lo.push_back(l);
+    hi.push_back(h);
+    grid.push_back(g);
+  }
+  int parameters() const { return 1 + static_cast<int>(lo.size()); }
+
+  double scale(int layers, int profiled, const std::vector<double>& x) const {
+    return joint && layers != profiled ? std::pow(static_cast<double>(layers) / profiled, x[0]) : 1.0;
+  }
+
+  // Predicted Vr of a shot at vi for a target whose V50 is v50 (x as above).
+  double predict(double vi, double v50, const std::vector<double>& x) const {
+    if (!(vi > v50)) return 0.0;
+    const std::size_t k = joint ? 1 : 0;
+    if (lj) {
+      const double a = x[k], p = x[k + 1];
+      return a * vi * std::pow(std::max(0.0, 1.0 - std::pow(v50 / vi, p)), 1.0 / p);
+    }
+    const double u = v0_mode == V0Mode::free ? x[k] : (v0_mode == V0Mode::fixed ? v0_fixed / v50 : 0.0);
+    if (!(u < 1.0)) return kNaN;
+    const double beta = std::exp(x[v0_mode == V0Mode::free ? k + 1 : k]);
+    const double alpha = v50 / (1.0 - std::log1p(-u) / beta);
+    return std::max(0.0, vi - vi * std::exp(-beta * (vi / alpha - 1.0)) - u * v50);
+  }
+
+  // Sum of squares with V50 = v at layer count `profiled`; +inf where a layer count's V50 leaves
+  // its bracket.
+  double rss(int profiled, double v, const std::vector<double>& x) const {
+    for (const auto& [layers, o] : outcomes) {
+      if (!o.bracketed()) continue;
+      const double v50 = v * scale(layers, profiled, x);
+      if (v50 < o.bracket_low() || v50 > o.bracket_high()) return std::numeric_limits<double>::infinity();
+    }
+    double sum = 0;
+    int last_layers = -1;
+    double v50 = v;
+    for (const ImpactPoint& p : *pts) {
+      if (p.layers != last_layers) {
+        last_layers = p.layers;
+        v50 = v * scale(p.layers, profiled, x);
+      }
+      const double r = p.vr_m_s - predict(p.vi_m_s, v50, x);
+      sum += r * r;
+    }
+    return std::isnan(sum) ? std::numeric_limits<double>::infinity() : sum;
+  }
+
+  // The allowed range of V50 at layer count `layers`: its bracket, or 0.01 x its lowest to 1.25 x
+  // its highest impact speed; above V0 where V0 is held.
+  std::pair<double, double> range(int layers) const {
+    const Outcomes& o = outcomes.at(layers);
+    double l = o.bracketed() ? o.bracket_low() : 0.01 * o.min_vi;
+    const double h = o.bracketed() ? o.bracket_high() : 1.25 * o.max_vi;
+    if (v0_mode == V0Mode::fixed) l = std::max(l, v0_fixed * (1.0 + 1e-9));
+    return {l, h};
+  }
+};
+
+struct ProfilePoint {
+  double v = 0, rss = std::numeric_limits<double>::infinity();
+  std::vector<double> x;
+};
+
+// RSS_p(v) = min over x of the sum of squares: the best few nodes of a grid over the box (and a
+// warm start) polished by Nelder-Mead.
+ProfilePoint profile_at(const ConstrainedModel& m, int profiled, double v, const std::vector<double>* warm) {
+  const std::size_t dim = m.lo.size();
+  const auto f = [&](const std::vector<double>& x) { return m.rss(profiled, v, x); };
+  std::vector<std::pair<double, std::vector<double>>> nodes;
+  std::vector<int> idx(dim, 0);
+  while (true) {
+    std::vector<double> x(dim);
+    for (std::size_t d = 0; d < dim; ++d)
+      x[d] = m.lo[d] + (m.hi[d] - m.lo[d]) * idx[d] / std::max(1, m.grid[d] - 1);
+    nodes.emplace_back(f(x), std::move(x));
+    std::size_t d = 0;
+    while (d < dim && ++idx[d] == m.grid[d]) idx[d++] = 0;
+    if (d == dim) break;
+  }
+  constexpr std::size_t kStarts = 3;
+  const std::size_t starts = std::min(kStarts, nodes.size());
+  std::partial_sort(nodes.begin(), nodes.begin() + static_cast<std::ptrdiff_t>(starts), nodes.end(),
+                    [](const auto& a, const auto& b) { return a.first < b.first; });
+  nodes.resize(starts);
+  if (warm != nullptr && warm->size() == dim) nodes.emplace_back(f(*warm), *warm);
+  ProfilePoint best;
+  best.v = v;
+  for (auto& [value, x] : nodes) {
+    if (!std::isfinite(value)) continue;
+    std::vector<double> y = x;
+    const double r = minimise_in_box(f, y, m.lo, m.hi);
+    if (r < best.rss) {
+      best.rss = r;
+      best.x = y;
+    }
+  }
+  if (best.x.empty()) best.x = nodes.front().second;
+  return best;
+}
+
+// The profile of V50 at one layer count on a grid over its allowed range.
+struct Profile {
+  int layers = 0;
+  double lo = 0, hi = 0;
+  std::vector<ProfilePoint> grid;
+  ProfilePoint best;  // refined minimum
+};
+
+Profile profile_over_range(const ConstrainedModel& m, int layers) {
+  Profile pr;
+  pr.layers = layers;
+  std::tie(pr.lo, pr.hi) = m.range(layers);
+  const bool log_grid = !m.outcomes.at(layers).bracketed();
+  constexpr int kNodes = 36;
+  const std::vector<double>* warm = nullptr;
+  for (int i = 0; i < kNodes; ++i) {
+    const double t = static_cast<double>(i) / (kNodes - 1);
+    const double v = log_grid ? pr.lo * std::pow(pr.hi / pr.lo, t) : pr.lo + (pr.hi - pr.lo) * t;
+    pr.grid.push_back(profile_at(m, layers, v, warm));
+    warm = &pr.grid.back().x;
+  }
+  std::size_t imin = 0;
+  for (std::size_t i = 1; i < pr.grid.size(); ++i)
+    if (pr.grid[i].rss < pr.grid[imin].rss) imin = i;
+  pr.best = pr.grid[imin];
+  if (std::isfinite(pr.best.rss)) {
+    const double a = pr.grid[imin == 0 ? 0 : imin - 1].v, b = pr.grid[std::min(imin + 1, pr.grid.size() - 1)].v;
+    ProfilePoint at;
+    const std::vector<double> start = pr.best.x;
+    double g_min = 0;
+    const double v = golden_section_min(
+        [&](double vv) { return profile_at(m, layers, vv, &start).rss; }, a, b, 1e-10, g_min);
+    at = profile_at(m, layers, v, &start);
+    if (at.rss < pr.best.rss) pr.best = at;
+  }
+  return pr;
+}
+
+// Where the profile crosses `cut` between a point above it (out) and one below (in): bisection.
+double crossing(const ConstrainedModel& m, int layers, ProfilePoint out, ProfilePoint in, double cut) {
+  for (int i = 0; i < 40 && std::abs(out.v - in.v) > 1e-6 * std::abs(in.v); ++i) {
+    ProfilePoint mid = profile_at(m, layers, 0.5 * (out.v + in.v), &in.x);
+    (mid.rss > cut ? out : in) = mid;
+  }
+  return 0.5 * (out.v + in.v);
+}
+
+// The outermost crossings of `cut` (the smallest interval holding every V50 with RSS_p <= cut);
+// NaN on a side where the profile stays below the cut to the end of the range.
+std::pair<double, double> profile_interval(const ConstrainedModel& m, const Profile& pr, const ProfilePoint& best,
+                                           double cut) {
+  std::vector<ProfilePoint> pts = pr.grid;
+  pts.push_back(pr.best);
+  pts.push_back(best);
+  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.v < b.v; });
+  std::size_t first = pts.size(), last = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (pts[i].rss <= cut) {
+      first = std::min(first, i);
+      last = i;
+    }
+  }
+  if (first == pts.size()) return {kNaN, kNaN};
+  const double low = first == 0 ? kNaN : crossing(m, pr.layers, pts[first - 1], pts[first], cut);
+  const double high = last + 1 == pts.size() ? kNaN : crossing(m, pr.layers, pts[last + 1], pts[last], cut);
+  return {low, high};
+}
+
+std::string fmt_speed(double v) { return fmt::format("{:.1f} m/s", v); }
+
+// Fills fit.interval from the profile of its layer count and writes its note.
+void set_interval(CorrelationFit& fit, const ConstrainedModel& m, const Profile& pr, const ProfilePoint& best, int n) {
+  const double rss_min = best.rss;
+  V50Interval& iv = fit.interval;
+  const Outcomes& o = m.outcomes.at(pr.layers);
+  iv.computed = true;
+  iv.highest_stop = o.highest_stop;
+  iv.lowest_perforation = o.lowest_perforation;
+  iv.bracketed = o.bracketed();
+  iv.dof = n - m.parameters();
+  double low_end = kNaN, high_end = kNaN;  // what bounds the fit's V50, profile or bracket
+  if (iv.dof >= 1) {
+    const double cut = rss_min * (1.0 + f1_quantile_95(iv.dof) / iv.dof);
+    std::tie(iv.model_low, iv.model_high) = profile_interval(m, pr, best, cut);
+    low_end = std::isfinite(iv.model_low) ? iv.model_low : (iv.bracketed ? pr.lo : kNaN);
+    high_end = std::isfinite(iv.model_high) ? iv.model_high : (iv.bracketed ? pr.hi : kNaN);
+  } else if (iv.bracketed) {
+    low_end = pr.lo;
+    high_end = pr.hi;
+  }
+  const bool has_stop = std::isfinite(o.highest_stop), has_perforation = std::isfinite(o.lowest_perforation);
+  iv.low = has_stop ? low_end : kNaN;
+  iv.high = has_perforation ? high_end : kNaN;
+  iv.determined = std::isfinite(low_end) && std::isfinite(high_end);
+  const bool l = std::isfinite(iv.low), h = std::isfinite(iv.high);
+  iv.bounds = l && h ? "two-sided" : (h ? "upper only" : (l ? "lower only" : "none"));
+
+  const std::string shots =
+      iv.bracketed ? fmt::format("stops up to {} and perforations from {}", fmt_speed(o.highest_stop),
+                                 fmt_speed(o.lowest_perforation))
+                   : (has_perforation ? fmt::format("no stop, perforations from {}", fmt_speed(o.lowest_perforation))
+                                      : fmt::format("no perforation, stops up to {}", fmt_speed(o.highest_stop)));
+  if (iv.dof < 1) {
+    iv.note = fmt::format("{}; {} point{} for {} parameters leave no residual to judge the fit by, so the interval "
+                          "is {}", shots, n, n == 1 ? "" : "s", m.parameters(),
+                          iv.bracketed ? "the bracket" : "open on both sides");
+  } else if (iv.bounds == "two-sided") {
+    iv.note = fmt::format("{}: V50 is held between them and bounded on both sides", shots);
+  } else if (iv.bounds == "upper only") {
+    iv.note = fmt::format("{}: the data bound V50 from above only (95 % upper bound {})", shots, fmt_speed(iv.high));
+    if (iv.determined)
+      iv.note += fmt::format("; the fitted curve extrapolates to V50 = {} [{:.1f}, {:.1f}] below the lowest shot",
+                             fmt_speed(fit.v50_m_s), iv.model_low, iv.model_high);
+  } else if (iv.bounds == "lower only") {
+    iv.note = fmt::format("{}: the data bound V50 from below only (95 % lower bound {})", shots, fmt_speed(iv.low));
+  } else {
+    iv.note = fmt::format("{}: the data do not bound V50 (the sum of squares stays within the 95 % cut over the "
+                          "whole range searched)", shots);
+  }
+}
+
+// The fitted parameters of layer count `layers` at the optimum (v, x) profiled at `profiled`.
+void set_parameters(CorrelationFit& fit, const ConstrainedModel& m, int profiled, double v, const std::vector<double>& x,
+                    int layers) {
+  const double v50 = v * m.scale(layers, profiled, x);
+  const std::size_t k = m.joint ? 1 : 0;
+  fit.model = std::string(m.lj ? kModelLambertJonas : kModelEq21);
+  fit.v50_m_s = v50;
+  if (m.joint) {
+    fit.joint = true;
+    fit.joint_exponent = x[0];
+  }
+  if (m.lj) {
+    fit.lj_a = x[k];
+    fit.lj_p = x[k + 1];
+    fit.v0_m_s = fit.alpha_m_s = fit.beta = kNaN;
+  } else {
+    const double u = m.v0_mode == V0Mode::free ? x[k] : (m.v0_mode == V0Mode::fixed ? m.v0_fixed / v50 : 0.0);
+    fit.beta = std::exp(x[m.v0_mode == V0Mode::free ? k + 1 : k]);
+    fit.v0_m_s = m.v0_mode == V0Mode::fixed ? m.v0_fixed : u * v50;
+    fit.alpha_m_s = v50 / (1.0 - std::log1p(-u) / fit.beta);
+  }
+  double sum = 0;
+  int count = 0;
+  for (const ImpactPoint& p : *m.pts) {
+    if (p.layers != layers) continue;
+    const double r = p.vr_m_s - m.predict(p.vi_m_s, v50, x);
+    sum += r * r;
+    ++count;
+  }
+  fit.rms_m_s = count > 0 ? std::sqrt(sum / count) : kNaN;
+  fit.points_used = count;
+}
+
+// A group without a perforation: nothing to fit, V50 above the highest stop.
+CorrelationFit unfitted_stops(const std::vector<ImpactPoint>& group, const ConstrainedModel& m, int layers) {
+  CorrelationFit fit;
+  label_fit(fit, group);
+  fit.method = std::string(kMethodLeastSquares);
+  fit.model = std::string(m.lj ? kModelLambertJonas : kModelEq21);
+  fit.v0_m_s = fit.alpha_m_s = fit.beta = fit.v50_m_s = fit.rms_m_s = kNaN;
+  fit.alpha_se = fit.beta_se = fit.v50_se = kNaN;
+  V50Interval& iv = fit.interval;
+  const Outcomes& o = m.outcomes.at(layers);
+  iv.computed = true;
+  iv.highest_stop = o.highest_stop;
+  iv.low = o.highest_stop;
+  iv.bounds = "lower only";
+  iv.note = fmt::format("no perforation, stops up to {}: V50 > {} and nothing to fit", fmt_speed(o.highest_stop),
+                        fmt_speed(o.highest_stop));
+  return fit;
+}
+
+ConstrainedModel make_model(const std::vector<ImpactPoint>& valid, const ConstrainedFitOptions& o, bool joint) {
+  const bool lj = o.model == kModelLambertJonas;
+  if (!lj && o.model != kModelEq21)
+    throw InputError(fmt::format("unknown residual-velocity model '{}' (expected '{}' or '{}').", o.model, kModelEq21,
+                                 kModelLambertJonas));
+  if (o.v0 && !(std::isfinite(*o.v0) && *o.v0 >= 0))
+    throw InputError(fmt::format("V0 must be finite and >= 0, got {}.", *o.v0));
+  if (o.v0 && lj) throw InputError("V0 belongs to eq 2.1; the Lambert-Jonas model has none.");
+  if (o.v0 && joint) throw InputError("a joint fit across layer counts fits V0 (as V0_1 L^n); it cannot hold one V0.");
+  const V0Mode mode = o.v0 ? V0Mode::fixed : (joint || valid.size() >= 4 ? V0Mode::free : V0Mode::zero);
+  return ConstrainedModel(valid, lj, joint, mode, o.v0.value_or(0.0));
+}
+
+// The points sorted by layer count (ConstrainedModel::rss caches the scale per run of layers).
+std::vector<ImpactPoint> sorted_by_layers(std::vector<ImpactPoint> pts) {
+  std::stable_sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.layers < b.layers; });
+  return pts;
+}
+
 }  // namespace
 
 // -------------------------------------------------------------------------------------------
 // Public API
 // -------------------------------------------------------------------------------------------
 
-std::vector<ImpactPoint> read_impact_csv(const std::string& path) {
+std::vector<ImpactPoint> read_impact_csv(const std::string& path, const std::string& vr_column) {
   const CsvTable t = read_csv_table(path);
   const std::size_t c_layers = t.require_column("layers");
   const std::size_t c_vi = t.require_column("vi_m_s");
-  const std::size_t c_vr = t.require_column("vr_m_s");
+  const std::string vr_name = lower(vr_column);
+  if (!t.find_column({vr_name})) {
+    std::string others;
+    for (const std::string& h : t.header)
+      if (h.rfind("vr_", 0) == 0) others += (others.empty() ? "" : ", ") + h;
+    throw InputError(fmt::format("CSV file '{}' has no column '{}' in its header on line {}{}.", path, vr_name,
+                                 t.header_line,
+                                 others.empty() ? "" : fmt::format(" (it has {}: choose one with --vr-column)", others)));
+  }
+  const std::size_t c_vr = t.require_column(vr_name);
   const std::optional<std::size_t> c_group = t.find_column({"group", "type"});
+  const std::optional<std::size_t> c_outcome = t.find_column({"outcome"});
   std::vector<ImpactPoint> points;
   points.reserve(t.rows.size());
   for (const CsvRow& row : t.rows) {
@@ -504,9 +869,48 @@ std::vector<ImpactPoint> read_impact_csv(const std::string& path) {
     p.vi_m_s = t.number(row, c_vi);
     p.vr_m_s = t.number(row, c_vr);
     if (c_group && *c_group < row.fields.size()) p.group = row.fields[*c_group];
+    if (c_outcome && *c_outcome < row.fields.size()) p.outcome = row.fields[*c_outcome];
     points.push_back(std::move(p));
   }
   return points;
+}
+
+std::vector<OutcomeShot> read_outcome_csv(const std::string& path, const std::string& vr_column) {
+  const CsvTable t = read_csv_table(path);
+  const std::size_t c_vi = t.require_column("vi_m_s");
+  const std::optional<std::size_t> c_outcome = t.find_column({"outcome"});
+  const std::optional<std::size_t> c_vr = t.find_column({lower(vr_column)});
+  if (!c_outcome && !c_vr) {
+    std::string others;
+    for (const std::string& h : t.header)
+      if (h.rfind("vr_", 0) == 0) others += (others.empty() ? "" : ", ") + h;
+    throw InputError(fmt::format("CSV file '{}' has neither an 'outcome' column nor a '{}' column in its header on "
+                                 "line {}, so the shots' outcomes are unknown{}.", path, lower(vr_column), t.header_line,
+                                 others.empty() ? "" : fmt::format(" (it has {}: choose one with --vr-column)", others)));
+  }
+  const std::optional<std::size_t> c_layers = t.find_column({"layers"});
+  const std::optional<std::size_t> c_group = t.find_column({"group", "type"});
+  std::vector<OutcomeShot> shots;
+  for (const CsvRow& row : t.rows) {
+    OutcomeShot s;
+    s.vi_m_s = t.number(row, c_vi);
+    if (c_layers) s.layers = t.integer(row, *c_layers);
+    if (c_group && *c_group < row.fields.size()) s.group = row.fields[*c_group];
+    if (c_outcome) {
+      const std::string o = lower(t.field(row, *c_outcome));
+      if (o == "perforated" || o == "complete" || o == "1") {
+        s.perforated = true;
+      } else if (o == "stopped" || o == "partial" || o == "0") {
+        s.perforated = false;
+      } else {
+        s.decided = false;
+      }
+    } else {
+      s.perforated = t.number(row, *c_vr) > 0;
+    }
+    shots.push_back(std::move(s));
+  }
+  return shots;
 }
 
 std::map<int, std::pair<double, double>> read_v0_v50_csv(const std::string& path) {
@@ -611,6 +1015,117 @@ CorrelationFit fit_reference_procedure(const std::vector<ImpactPoint>& points, d
   return fit;
 }
 
+double lambert_jonas_vr(double vi, double v50, double a, double p) {
+  if (!(std::isfinite(vi) && std::isfinite(v50) && a > 0 && p > 0 && v50 >= 0)) return kNaN;
+  if (!(vi > v50)) return 0.0;
+  return a * vi * std::pow(1.0 - std::pow(v50 / vi, p), 1.0 / p);
+}
+
+CorrelationFit fit_constrained(const std::vector<ImpactPoint>& points, const ConstrainedFitOptions& options) {
+  std::vector<ImpactPoint> pts = valid_points(points);
+  if (pts.empty())
+    throw InputError(fmt::format("fit for {}: no valid impact point to fit.", describe_group(points)));
+  const int layers = pts.front().layers;
+  for (ImpactPoint& p : pts) p.layers = layers;  // one target: one V50
+  const ConstrainedModel m = make_model(pts, options, false);
+  const int n = static_cast<int>(pts.size());
+  const int skipped = static_cast<int>(points.size()) - n;
+  if (!std::isfinite(m.outcomes.at(layers).lowest_perforation)) {
+    CorrelationFit fit = unfitted_stops(points, m, layers);
+    fit.points_skipped = skipped;
+    return fit;
+  }
+  const Profile pr = profile_over_range(m, layers);
+  CorrelationFit fit;
+  label_fit(fit, points);
+  fit.method = std::string(kMethodLeastSquares);
+  set_parameters(fit, m, layers, pr.best.v, pr.best.x, layers);
+  fit.alpha_se = fit.beta_se = fit.v50_se = kNaN;
+  ProfilePoint best = pr.best;
+  if (!m.lj) {
+    // The unconstrained Levenberg-Marquardt optimum, where it lies in the allowed range: the
+    // same minimum to full precision, with its linearised standard errors.
+    const CorrelationFit lm = least_squares_impl(pts, m.v0_mode == V0Mode::free, m.v0_fixed);
+    const double lm_rss = lm.rms_m_s * lm.rms_m_s * n;
+    const std::size_t kb = m.v0_mode == V0Mode::free ? 1 : 0;
+    const bool inside = lm.v50_m_s >= pr.lo && lm.v50_m_s <= pr.hi && std::log(lm.beta) >= m.lo[kb] &&
+                        std::log(lm.beta) <= m.hi[kb] && (kb == 0 || lm.v0_m_s / lm.v50_m_s <= m.hi[0]);
+    if (inside && lm_rss <= best.rss) {
+      for (double CorrelationFit::*f : {&CorrelationFit::v0_m_s, &CorrelationFit::alpha_m_s, &CorrelationFit::beta,
+                                        &CorrelationFit::v50_m_s, &CorrelationFit::rms_m_s, &CorrelationFit::alpha_se,
+                                        &CorrelationFit::beta_se, &CorrelationFit::v50_se})
+        fit.*f = lm.*f;
+      best.v = lm.v50_m_s;
+      best.rss = lm_rss;
+      best.x = {std::log(lm.beta)};
+      if (kb == 1) best.x.insert(best.x.begin(), lm.v0_m_s / lm.v50_m_s);
+    }
+  }
+  fit.points_used = n;
+  fit.points_skipped = skipped;
+  set_interval(fit, m, pr, best, n);
+  return fit;
+}
+
+std::vector<CorrelationFit> fit_constrained_all(const std::vector<ImpactPoint>& points,
+                                                const ConstrainedFitOptions& options) {
+  std::vector<CorrelationFit> fits;
+  if (!options.joint) {
+    for (const auto& [key, group] : group_points(points)) fits.push_back(fit_constrained(group, options));
+    return fits;
+  }
+  std::map<std::string, std::vector<ImpactPoint>> by_label;
+  for (const ImpactPoint& p : points) by_label[p.group].push_back(p);
+  for (const auto& [label, all] : by_label) {
+    const std::vector<ImpactPoint> valid = sorted_by_layers(valid_points(all));
+    if (valid.empty())
+      throw InputError(fmt::format("joint fit of group '{}': no valid impact point to fit.", label));
+    const ConstrainedModel m = make_model(valid, options, true);
+    std::map<int, std::vector<ImpactPoint>> of_layers;
+    for (const ImpactPoint& p : all) of_layers[p.layers].push_back(p);
+    bool any_perforation = false;
+    for (const auto& [layers, o] : m.outcomes) any_perforation |= std::isfinite(o.lowest_perforation);
+    if (m.outcomes.size() == 1 || !any_perforation) {  // nothing to join
+      ConstrainedFitOptions single = options;
+      single.joint = false;
+      for (const auto& [layers, group] : of_layers) fits.push_back(fit_constrained(group, single));
+      continue;
+    }
+    std::map<int, Profile> profiles;
+    const Profile* best = nullptr;
+    for (const auto& [layers, o] : m.outcomes) {
+      profiles.emplace(layers, profile_over_range(m, layers));
+      if (best == nullptr || profiles.at(layers).best.rss < best->best.rss) best = &profiles.at(layers);
+    }
+    for (const auto& [layers, group] : of_layers) {
+      CorrelationFit fit;
+      label_fit(fit, group);
+      fit.method = std::string(kMethodLeastSquares);
+      fit.alpha_se = fit.beta_se = fit.v50_se = kNaN;
+      if (!m.outcomes.count(layers)) {  // only invalid points at this layer count
+        fit.v0_m_s = fit.alpha_m_s = fit.beta = fit.v50_m_s = fit.rms_m_s = kNaN;
+        fit.points_skipped = static_cast<int>(group.size());
+        fit.interval.computed = true;
+        fit.interval.note = "no valid point";
+        fits.push_back(fit);
+        continue;
+      }
+      set_parameters(fit, m, best->layers, best->best.v, best->best.x, layers);
+      fit.points_skipped = static_cast<int>(group.size()) - fit.points_used;
+      // the joint optimum, expressed as a point of this layer count's profile
+      ProfilePoint at = best->best;
+      at.v = fit.v50_m_s;
+      if (at.rss > profiles.at(layers).best.rss) at = profiles.at(layers).best;
+      set_interval(fit, m, profiles.at(layers), at, static_cast<int>(valid.size()));
+      fits.push_back(fit);
+    }
+  }
+  std::stable_sort(fits.begin(), fits.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.layers, a.group) < std::tie(b.layers, b.group);
+  });
+  return fits;
+}
+
 CorrelationFit fit_least_squares(const std::vector<ImpactPoint>& points, double v0) {
   return least_squares_impl(points, false, v0);
 }
@@ -627,18 +1142,13 @@ std::vector<CorrelationFit> fit_all(const std::vector<ImpactPoint>& points,
     throw InputError("the reference procedure needs both V0 and V50 (give them, or a V0/V50 "
                      "table per layer count).");
   }
-  std::vector<CorrelationFit> fits;
-  for (const auto& [key, group] : group_points(points)) {
-    if (method == kMethodReference) {
-      fits.push_back(fit_reference_procedure(group, *v0, *v50));
-    } else if (v0) {
-      fits.push_back(fit_least_squares(group, *v0));
-    } else if (valid_points(group).size() >= 4) {
-      fits.push_back(fit_least_squares_free_v0(group));
-    } else {
-      fits.push_back(fit_least_squares(group, 0.0));
-    }
+  if (method == kMethodLeastSquares) {
+    ConstrainedFitOptions o;
+    o.v0 = v0;
+    return fit_constrained_all(points, o);
   }
+  std::vector<CorrelationFit> fits;
+  for (const auto& [key, group] : group_points(points)) fits.push_back(fit_reference_procedure(group, *v0, *v50));
   return fits;
 }
 
@@ -653,8 +1163,9 @@ std::vector<CorrelationFit> fit_all(const std::vector<ImpactPoint>& points,
       throw InputError(fmt::format("no V0/V50 given for {} layer(s).", key.first));
     }
     const auto [v0, v50] = it->second;
-    fits.push_back(method == kMethodReference ? fit_reference_procedure(group, v0, v50)
-                                              : fit_least_squares(group, v0));
+    ConstrainedFitOptions o;
+    o.v0 = v0;
+    fits.push_back(method == kMethodReference ? fit_reference_procedure(group, v0, v50) : fit_constrained(group, o));
   }
   return fits;
 }
@@ -671,7 +1182,7 @@ bool uncertainties_available(const CorrelationFit& fit) {
 }
 
 nlohmann::json to_json(const CorrelationFit& fit) {
-  return nlohmann::json{
+  nlohmann::json j{
       {"layers", fit.layers},
       {"group", fit.group},
       {"method", fit.method},
@@ -686,6 +1197,25 @@ nlohmann::json to_json(const CorrelationFit& fit) {
       {"points_used", fit.points_used},
       {"points_skipped", fit.points_skipped},
   };
+  if (!fit.interval.computed) return j;
+  const V50Interval& iv = fit.interval;
+  const bool reported = iv.determined && iv.bounds != "none";
+  j["v50_m_s"] = reported ? number_or_null(fit.v50_m_s) : nlohmann::json(nullptr);
+  j["v50_fit_m_s"] = number_or_null(fit.v50_m_s);
+  j["v50_ci95_m_s"] = {number_or_null(iv.low), number_or_null(iv.high)};
+  j["v50_model_ci95_m_s"] = {number_or_null(iv.model_low), number_or_null(iv.model_high)};
+  j["v50_bounds"] = iv.bounds;
+  j["interval_method"] = "profile likelihood, F(1, dof) cut, 95 %";
+  j["dof"] = iv.dof;
+  j["highest_stop_m_s"] = number_or_null(iv.highest_stop);
+  j["lowest_perforation_m_s"] = number_or_null(iv.lowest_perforation);
+  j["model"] = fit.model;
+  j["lj_a"] = number_or_null(fit.lj_a);
+  j["lj_p"] = number_or_null(fit.lj_p);
+  j["joint"] = fit.joint;
+  j["joint_exponent"] = number_or_null(fit.joint_exponent);
+  j["note"] = iv.note;
+  return j;
 }
 
 }  // namespace weft::analysis

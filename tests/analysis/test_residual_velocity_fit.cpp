@@ -60,7 +60,7 @@ std::vector<wa::ImpactPoint> synthetic_points(double sigma, std::uint32_t seed =
     const double vi = 150.0 + 25.0 * k;
     double vr = wa::correlation_vr(vi, kV0, kAlpha, kBeta);
     if (vr > 0) vr = std::max(0.0, vr + sigma * noise());
-    pts.push_back({1, vi, vr, ""});
+    pts.push_back({1, vi, vr, "", ""});
   }
   return pts;
 }
@@ -191,7 +191,7 @@ TEST(ResidualVelocityLeastSquares, FreeV0RecoversNoiseFreeParameters) {
 }
 
 TEST(ResidualVelocityLeastSquares, TooFewPointsGiveNaNUncertainties) {
-  const std::vector<wa::ImpactPoint> two{{2, 250, 150, ""}, {2, 350, 280, ""}};
+  const std::vector<wa::ImpactPoint> two{{2, 250, 150, "", ""}, {2, 350, 280, "", ""}};
   const wa::CorrelationFit f = wa::fit_least_squares(two, 40);
   EXPECT_TRUE(std::isfinite(f.alpha_m_s));
   EXPECT_TRUE(std::isnan(f.alpha_se));
@@ -213,7 +213,7 @@ TEST(ResidualVelocityLeastSquares, GroupsByLayersAndGroup) {
   for (auto& p : four) p.layers = 4;
   pts.insert(pts.end(), other.begin(), other.end());
   pts.insert(pts.begin(), four.begin(), four.end());
-  pts.push_back({1, -5, 0, ""});  // invalid: skipped and counted
+  pts.push_back({1, -5, 0, "", ""});  // invalid: skipped and counted
   const auto fits = wa::fit_all(pts, "least_squares", 40.0);
   ASSERT_EQ(fits.size(), 3u);
   EXPECT_EQ(fits[0].layers, 1);
@@ -295,7 +295,7 @@ TEST(ResidualVelocityReference, NeedsV0AndV50) {
 
   // A point whose log argument 1 - Vr/Vi - V0/Vi (eq 2.3) is non-positive is skipped.
   auto with_bad = pts;
-  with_bad.push_back({1, 200, 170, ""});  // 1 - 0.85 - 0.2 < 0
+  with_bad.push_back({1, 200, 170, "", ""});  // 1 - 0.85 - 0.2 < 0
   const wa::CorrelationFit g = wa::fit_reference_procedure(with_bad, kV0, v50);
   EXPECT_EQ(g.points_used, 14);
   EXPECT_EQ(g.points_skipped, 2);

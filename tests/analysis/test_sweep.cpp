@@ -69,10 +69,12 @@ TEST(Sweep, TableIsReadBackByReadImpactCsv) {
   // ... and the failure is recorded in the file, on one line.
   const std::string text = wa::sweep_csv(rows);
   EXPECT_NE(text.find("# failed: 2,250,,failed,1.000: total energy grew by 6 %\n"), std::string::npos) << text;
-  // `weft fit`'s reader fits it.
+  // `weft fit`'s reader fits it, leaving out the run still in contact (its Vr is no residual velocity).
+  EXPECT_EQ(pts[2].outcome, "in_contact_at_end");
   const auto fits = wa::fit_all(pts, "least_squares", 0.0);
   ASSERT_EQ(fits.size(), 1u);
-  EXPECT_EQ(fits[0].points_used, 3);
+  EXPECT_EQ(fits[0].points_used, 2);
+  EXPECT_EQ(fits[0].points_skipped, 1);
   fs::remove_all(dir);
 }
 
