@@ -30,6 +30,14 @@ std::string fmt_or_dash(double x, const char* spec = "{:.1f}") {
   return std::isfinite(x) ? fmt::format(fmt::runtime(spec), x) : std::string("-");
 }
 
+// "[low, high]", "<= high", ">= low" or "open".
+std::string interval_text(double low, double high) {
+  if (std::isfinite(low) && std::isfinite(high)) return fmt::format("[{:.1f}, {:.1f}]", low, high);
+  if (std::isfinite(high)) return fmt::format("<= {:.1f}", high);
+  if (std::isfinite(low)) return fmt::format(">= {:.1f}", low);
+  return "open";
+}
+
 int cmd_v50(const Opts& o) {
   const Scenario base = Scenario::from_file(o.path, o.sets);  // bad input: exit 2 before any run
   const std::string out = o.out.empty() ? "runs/" + base.name + "_v50" : o.out;
@@ -109,11 +117,21 @@ int cmd_v50(const Opts& o) {
     else
       fmt::print("V50 (bisection): not bracketed\n");
     if (res.fit)
-      fmt::print("V50 (eq 2.1 fit) = {:.1f} +/- {} m/s (V0 {:.1f}, alpha {:.2f} m/s, beta {:.3f}, rms {:.2f} m/s; {})\n",
-                 res.fit->v50_m_s, fmt_or_dash(res.fit->v50_se), res.fit->v0_m_s, res.fit->alpha_m_s, res.fit->beta,
-                 res.fit->rms_m_s, res.fit_note);
+      fmt::print("V50 (eq 2.1 fit) = {} m/s, 95 % interval {} (V0 {:.1f}, alpha {:.2f} m/s, beta {:.3f}, rms {:.2f} "
+                 "m/s; {})\n",
+                 res.fit->interval.determined ? fmt_or_dash(res.fit->v50_m_s) : "-",
+                 interval_text(res.fit->interval.low, res.fit->interval.high), res.fit->v0_m_s, res.fit->alpha_m_s,
+                 res.fit->beta, res.fit->rms_m_s, res.fit_note);
     else
       fmt::print("V50 (eq 2.1 fit): none ({})\n", res.fit_note);
+    if (res.outcome_fit) {
+      const auto& of = *res.outcome_fit;
+      std::string speeds;
+      for (const auto& e : of.speeds)
+        speeds += fmt::format("{}V{:.0f} = {} {}", speeds.empty() ? "" : ", ", 100 * e.probability,
+                              fmt_or_dash(e.v_m_s), interval_text(e.low, e.high));
+      fmt::print("perforation probability (logit, 95 % intervals): {} m/s ({})\n", speeds, of.note);
+    }
     fmt::print("runs in {}/ (v50.json, v50_runs.csv)\n", out);
   }
   return res.converged ? 0 : 1;

@@ -62,6 +62,7 @@ class Search {
       r.stopped_m_s = r.perforated_m_s = r.v50_m_s = r.half_width_m_s = kNaN;
     }
     r.fit = fit_limit_runs(runs_, o_.v0_m_s, r.fit_note);
+    r.outcome_fit = fit_limit_outcomes(runs_);
     return r;
   }
 
@@ -168,7 +169,7 @@ std::optional<CorrelationFit> fit_limit_runs(const std::vector<LimitRun>& runs, 
   int perforations = 0;
   for (const LimitRun& r : runs) {
     if (!r.decided) continue;
-    points.push_back({0, r.vi_m_s, r.perforated ? r.vr_m_s : 0.0, ""});
+    points.push_back({0, r.vi_m_s, r.perforated ? r.vr_m_s : 0.0, "", ""});
     perforations += r.perforated ? 1 : 0;
   }
   if (perforations == 0) {
@@ -176,25 +177,32 @@ std::optional<CorrelationFit> fit_limit_runs(const std::vector<LimitRun>& runs, 
     return std::nullopt;
   }
   try {
-    CorrelationFit fit;
+    ConstrainedFitOptions o;
     if (v0_m_s) {
-      fit = fit_least_squares(points, *v0_m_s);
+      o.v0 = *v0_m_s;
       note = fmt::format("least squares with V0 = {:.1f} m/s held fixed", *v0_m_s);
     } else if (perforations >= 4) {
-      fit = fit_least_squares_free_v0(points);
       note = "least squares with V0 free";
     } else {
-      fit = fit_least_squares(points, 0.0);
+      o.v0 = 0.0;
       note = fmt::format("least squares with V0 = 0 held fixed (only {} perforation{}; V0 is fitted from 4)",
                          perforations, perforations == 1 ? "" : "s");
     }
-    if (!uncertainties_available(fit) || !std::isfinite(fit.v50_se))
-      note += "; the runs do not determine the fit's uncertainty (too few points, or a degenerate fit)";
+    const CorrelationFit fit = fit_constrained(points, o);
+    note += "; " + fit.interval.note;
     return fit;
   } catch (const InputError& e) {
     note = e.what();
     return std::nullopt;
   }
+}
+
+std::optional<OutcomeFit> fit_limit_outcomes(const std::vector<LimitRun>& runs, const std::string& link) {
+  std::vector<OutcomeShot> shots;
+  for (const LimitRun& r : runs) shots.push_back({0, r.vi_m_s, r.decided && r.perforated, r.decided, ""});
+  for (const OutcomeShot& s : shots)
+    if (s.decided) return fit_outcomes(shots, link);
+  return std::nullopt;
 }
 
 BallisticLimitResult find_ballistic_limit(const std::function<double(double)>& residual,
@@ -226,6 +234,7 @@ nlohmann::json to_json(const BallisticLimitResult& r) {
       {"runs", runs},
       {"fit", r.fit ? to_json(*r.fit) : nlohmann::json(nullptr)},
       {"fit_note", r.fit_note},
+      {"outcome_fit", r.outcome_fit ? to_json(*r.outcome_fit) : nlohmann::json(nullptr)},
   };
 }
 

@@ -18,10 +18,15 @@
 //     midpoint. The ballistic limit lies in that bracket; its midpoint is reported as V50 with
 //     half the bracket as its resolution. (For a deterministic model the limit is a sharp
 //     threshold; the "50 %" of V50 refers to the experimental scatter that a simulation lacks.)
-//  3. Fit. Eq 2.1 by least squares (fit_least_squares / fit_least_squares_free_v0) to all
-//     decided runs, perforations with their Vr and stops as Vr = 0. Its V50 (eq 2.6) comes with
-//     a standard error where the data determine one. Runs concentrated near the limit determine
-//     alpha and beta poorly; the bisection bracket is the primary answer.
+//  3. Fit. Eq 2.1 by constrained least squares (fit_constrained) to all decided runs,
+//     perforations with their Vr and stops as Vr = 0, V50 held in the bracket. Its V50 (eq 2.6)
+//     comes with a 95 % profile-likelihood interval (and a standard error where the data
+//     determine one). Runs concentrated near the limit determine alpha and beta poorly; the
+//     bisection bracket is the primary answer.
+//  4. Outcomes. The perforation probability against speed (fit_outcomes) from the runs'
+//     outcomes: V10, V50 and V90 with 95 % intervals. A deterministic simulation separates its
+//     outcomes (every stop below every perforation), so the three share the bracket's middle
+//     and their intervals say how far the runs rule a spread out.
 #include <functional>
 #include <optional>
 #include <string>
@@ -29,6 +34,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/outcome_fit.hpp"
 #include "analysis/residual_velocity_fit.hpp"
 
 namespace weft::analysis {
@@ -67,6 +73,7 @@ struct BallisticLimitResult {
   std::string status;         // one sentence: how the search ended
   std::optional<CorrelationFit> fit;  // eq 2.1 fit of all decided runs, when one was possible
   std::string fit_note;               // why there is no fit, or caveats on it
+  std::optional<OutcomeFit> outcome_fit;  // perforation probability (logit) of the decided runs
 };
 
 // Runs the search. Throws InputError for inconsistent options (resolution <= 0, growth <= 1,
@@ -81,9 +88,15 @@ BallisticLimitResult find_ballistic_limit(const std::function<double(double)>& r
 std::optional<CorrelationFit> fit_limit_runs(const std::vector<LimitRun>& runs,
                                              std::optional<double> v0_m_s, std::string& note);
 
+// The logit (or probit) outcome fit of the decided runs (undecided ones counted as skipped);
+// nullopt when no run was decided.
+std::optional<OutcomeFit> fit_limit_outcomes(const std::vector<LimitRun>& runs,
+                                             const std::string& link = std::string(kLinkLogit));
+
 // JSON: resolution_m_s, bracketed, converged, stopped_m_s, perforated_m_s, bracket_width_m_s,
 // v50_bisection_m_s, v50_bisection_half_width_m_s, status, runs [{index, phase, vi_m_s, vr_m_s,
-// decided, perforated}], fit (to_json of the fit, or null), fit_note. Non-finite numbers are null.
+// decided, perforated}], fit (to_json of the fit, or null), fit_note, outcome_fit (to_json of the
+// OutcomeFit, or null). Non-finite numbers are null.
 nlohmann::json to_json(const BallisticLimitResult& result);
 
 }  // namespace weft::analysis
