@@ -198,7 +198,7 @@ Registered register_bench(CLI::App& app) {
     std::string checkpoint;
   };
   auto o = std::make_shared<Opts>();
-  c->add_option("--threads", o->threads, "OpenMP threads (0 = all)");
+  c->add_option("--threads", o->threads, "OpenMP threads (0 = all)")->check(thread_count(0));
   c->add_option("--steps", o->steps, "timed steps")->check(CLI::Range(1, 1000000));
   c->add_option("--skin-cm", o->skin, "Verlet skin (default: the scenario's; with --checkpoint, from its first build)")
       ->check(CLI::Range(0.0, 0.1));

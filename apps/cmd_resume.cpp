@@ -15,7 +15,8 @@ Registered register_resume(CLI::App& app) {
   struct Opts { std::string dir; int threads = 0; double end_time_us = 0; bool quiet = false, json = false; };
   auto o = std::make_shared<Opts>();
   c->add_option("run_dir", o->dir, "the run's output folder")->required();
-  c->add_option("--threads", o->threads, "OpenMP threads (default: the checkpointed run's, for identical results)");
+  c->add_option("--threads", o->threads, "OpenMP threads (default: the checkpointed run's, for identical results)")
+      ->check(thread_count(0));
   c->add_option("--end-time-us", o->end_time_us, "run on to this later end time (a run still in contact at its end)")
       ->check(CLI::PositiveNumber);
   c->add_flag("--quiet", o->quiet, "no progress on stderr");

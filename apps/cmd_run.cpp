@@ -44,7 +44,7 @@ Registered register_run(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   c->add_option("scenario", o->path, "scenario TOML file")->required();
   c->add_option("--out", o->out, "output folder (default runs/<scenario name>)");
-  c->add_option("--threads", o->threads, "OpenMP threads (0 = scenario's or all cores)");
+  c->add_option("--threads", o->threads, "OpenMP threads (0 = scenario's or all cores)")->check(thread_count(0));
   c->add_option("--set", o->sets, "override a scenario value, table.key=value")->take_all();
   c->add_flag("--quiet", o->quiet, "no progress on stderr");
   c->add_flag("--json", o->json, "print the summary as JSON");

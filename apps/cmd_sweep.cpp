@@ -82,7 +82,7 @@ Registered register_sweep(CLI::App& app) {
   c->add_option("--out", o->out, "output folder (default runs/<scenario name>_sweep); runs go in DIR/v_<speed>");
   c->add_option("--jobs", o->jobs, "simulations at once (default: min(speeds, cores))")->check(CLI::PositiveNumber);
   c->add_option("--threads", o->threads, "OpenMP threads per simulation (default: cores / jobs)")
-      ->check(CLI::PositiveNumber);
+      ->check(thread_count(1));
   c->add_option("--set", o->sets, "override a scenario value, table.key=value")->take_all();
   c->add_flag("--json", o->json, "print the table as JSON");
   c->add_flag("--quiet", o->quiet, "no progress on stderr");

@@ -152,7 +152,7 @@ Registered register_v50(CLI::App& app) {
                                "perforations, else 0)")
       ->check(CLI::NonNegativeNumber);
   c->add_option("--out", o->out, "output folder (default runs/<scenario name>_v50); runs go in DIR/v_<speed>");
-  c->add_option("--threads", o->threads, "OpenMP threads per run (default all cores)")->check(CLI::PositiveNumber);
+  c->add_option("--threads", o->threads, "OpenMP threads per run (default all cores)")->check(thread_count(1));
   c->add_option("--set", o->sets, "override a scenario value, table.key=value")->take_all();
   c->add_flag("--json", o->json, "print the result as JSON");
   c->add_flag("--quiet", o->quiet, "no progress on stderr");

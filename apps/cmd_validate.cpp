@@ -140,7 +140,7 @@ Registered register_validate(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   c->add_option("--jobs", o->jobs, "simulations at once (default: min(cases, cores))")->check(CLI::PositiveNumber);
   c->add_option("--threads", o->threads, "OpenMP threads per simulation (default: cores / jobs)")
-      ->check(CLI::PositiveNumber);
+      ->check(thread_count(1));
   c->add_option("--data", o->data, "reference data folder (default ../shared/reference/data of the source tree)");
   c->add_option("--set", o->overrides, "override a scenario value in every case (table.key=value; repeatable)");
   c->add_flag("--reuse", o->reuse, "reuse finished runs of the same case and scenario in DIR");

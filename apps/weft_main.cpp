@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   cli::ask_for_huge_pages(argv);
   CLI::App app{"weft: yarn-level impact simulation of woven armour (hybrid particle-element model)"};
   app.require_subcommand(1);
+  // Command-line errors as one line, like every other bad input (interface.md).
+  app.failure_message([](const CLI::App*, const CLI::Error& e) { return fmt::format("weft: error: {}\n", e.what()); });
   const std::vector<cli::Registered> commands = {cli::register_run(app), cli::register_fabric(app),
                                                  cli::register_bench(app), cli::register_fit(app),
                                                  cli::register_resume(app), cli::register_render(app),

@@ -1,6 +1,9 @@
 // Scenario validation: defaults, presets, overrides and clear errors.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "io/scenario.hpp"
 
 using namespace weft;
@@ -75,4 +78,20 @@ TEST(Scenario, OverridesApply) {
   const Scenario s = Scenario::from_string("", "s.toml", {"projectile.velocity_m_s=420", "target.fixture=clamped_circle"});
   EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, 420);
   EXPECT_EQ(s.target.fixture, "clamped_circle");
+}
+
+TEST(ScenarioFile, AnEmptyFileIsRefused) {
+  const std::filesystem::path p = std::filesystem::temp_directory_path() / "weft_empty_scenario.toml";
+  for (const char* text : {"", "\n\n", "# only a comment\n   \n"}) {
+    std::ofstream(p) << text;
+    try {
+      Scenario::from_file(p.string());
+      ADD_FAILURE() << "an empty scenario file was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("the scenario file is empty"), std::string::npos) << e.what();
+    }
+  }
+  std::ofstream(p) << "# a comment\n[run]\nend_time_us = 5\n";
+  EXPECT_EQ(Scenario::from_file(p.string()).run.end_time_us, 5);
+  std::filesystem::remove(p);
 }

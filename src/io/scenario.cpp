@@ -146,6 +146,18 @@ Scenario Scenario::from_file(const std::string& path, const std::vector<std::str
   if (!in) throw InputError(fmt::format("{}: cannot open the scenario file", path));
   std::stringstream ss;
   ss << in.rdbuf();
+  // A file with nothing in it (or only comments) would silently run every default: refuse it.
+  bool has_content = false;
+  for (std::string line; !has_content && std::getline(ss, line);) {
+    const auto first = line.find_first_not_of(" \t\r");
+    has_content = first != std::string::npos && line[first] != '#';
+  }
+  if (!has_content)
+    throw InputError(fmt::format("{}: the scenario file is empty (no table or key in it); give at least the values "
+                                 "that differ from the defaults, e.g. [projectile] velocity_m_s = 300, or start "
+                                 "from examples/quick.toml", path));
+  ss.clear();
+  ss.seekg(0);
   Scenario s = from_string(ss.str(), path, overrides);
   if (s.name == "scenario") {
     std::string stem = path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
@@ -286,7 +298,7 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
   {  // [run]
     TableReader r(root["run"].as_table(), source, "run");
     r.get("end_time_us", s.run.end_time_us, 0.0, 1e6, true);
-    r.get("threads", s.run.threads, 0, 1024);
+    r.get("threads", s.run.threads, 0, kMaxThreads);
     r.get("time_step_safety", s.run.time_step_safety, 0.0, 1.0, true);
     r.get("skin_cm", s.run.skin_cm, 0.0, 1.0, true);
     r.get("skin_speed_steps", s.run.skin_speed_steps, 0.0, 1000.0);

@@ -16,6 +16,9 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The most OpenMP threads a run takes (run.threads, and every --threads of the command line).
+inline constexpr int kMaxThreads = 1024;
+
 struct Scenario {
   std::string name = "scenario";
   std::string source;  // file it came from ("" = built in)

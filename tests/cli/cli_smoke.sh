@@ -30,6 +30,18 @@ check "sweep without --velocities exits 2" "[ $rc -eq 2 ]"
 printf '[run]\nend_time_us = 1\n' > "$tmp/ok.toml"
 "$weft" v50 "$tmp/ok.toml" --low 400 --high 300 --out "$tmp/v50" 2>/dev/null; rc=$?
 check "v50 with --low above --high exits 2" "[ $rc -eq 2 ]"
+for t in -3 100000 2.5; do
+  "$weft" run "$tmp/ok.toml" --out "$tmp/thr" --threads "$t" --quiet 2> "$tmp/err"; rc=$?
+  check "run --threads $t exits 2 with one line naming --threads" "[ $rc -eq 2 ] && [ \$(wc -l < $tmp/err) -eq 1 ] && grep -q -- '--threads' $tmp/err && [ ! -e $tmp/thr ]"
+done
+"$weft" run "$tmp/ok.toml" --out "$tmp/thr" --threads 100000 2> "$tmp/err"
+check "--threads 100000 names the limit" "grep -q 'more than 1024' $tmp/err"
+"$weft" resume "$tmp/nowhere" --threads -3 2> "$tmp/err"; rc=$?
+check "resume --threads -3 exits 2" "[ $rc -eq 2 ] && grep -q 'below 0' $tmp/err"
+"$weft" sweep "$tmp/ok.toml" --velocities 300 --threads 100000 --out "$tmp/sw2" 2> "$tmp/err"; rc=$?
+check "sweep --threads 100000 exits 2 before any run" "[ $rc -eq 2 ] && [ ! -e $tmp/sw2 ]"
+"$weft" run "$tmp/ok.toml" --bogus 2> "$tmp/err"; rc=$?
+check "an unknown option exits 2 with one line" "[ $rc -eq 2 ] && [ \$(wc -l < $tmp/err) -eq 1 ]"
 check "validate --dry-run lists the cases" "$weft validate --dry-run | grep -q fsp_L1_v300"
 "$weft" validate fsp --layers 3 --dry-run 2>/dev/null; rc=$?
 check "validate with filters that select nothing exits 2" "[ $rc -eq 2 ]"
