@@ -2,6 +2,11 @@
 // Checkpoints: the complete state of a run (simulation arrays, counters and the run driver's
 // own state) in one binary file, written atomically. Restoring it continues the run bit for bit
 // with the same thread count.
+//
+// The file: checkpoint_magic (8 bytes), the payload, then an 8-byte checksum of the payload
+// (checkpoint_checksum, BinaryWriter::sealed), so a damaged file is refused before anything of
+// it is used. The payload's first field is the run's resolved scenario (put_str), which
+// read_checkpoint_scenario reads on its own.
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -29,6 +34,8 @@ class BinaryWriter {
     buf_.append(s);
   }
   const std::string& bytes() const { return buf_; }
+  // The bytes with the checksum of all but the first `header` of them appended.
+  std::string sealed(std::size_t header) const;
 
  private:
   std::string buf_;
@@ -63,6 +70,9 @@ class BinaryReader {
     return s;
   }
   bool at_end() const { return pos_ == d_.size(); }
+  // Checks the trailing checksum over the bytes from here to it (BinaryWriter::sealed) and drops
+  // it from the data; fails naming the damage where it does not match.
+  void check_seal();
   [[noreturn]] void fail(const std::string& why) const;
 
  private:
@@ -73,7 +83,16 @@ class BinaryReader {
   std::size_t pos_ = 0;
 };
 
-// 2: no per-bar energies; 3: no per-bar damage (BondTable::damage_of)
-inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '4'};
+// 2: no per-bar energies; 3: no per-bar damage (BondTable::damage_of); 4: no checksum
+inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '5'};
+
+// 64-bit checksum: 8-byte words (then the tail bytes) folded in by xor, multiply by the FNV
+// prime and xorshift, each step a bijection of the state, so any change within one word always
+// changes the result and others do with probability 1 - 2^-64.
+std::uint64_t checkpoint_checksum(const char* data, std::size_t n);
+
+// The resolved scenario (TOML text) stored in the checkpoint at `path`, after checking its
+// signature and checksum; throws InputError (not a usable checkpoint) otherwise.
+std::string read_checkpoint_scenario(const std::string& path);
 
 }  // namespace weft

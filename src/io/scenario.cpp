@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -135,6 +136,49 @@ void apply_override(toml::table& root, const std::string& assignment) {
 }
 
 }  // namespace
+
+namespace {
+// "table.key" -> the value as TOML text, for every key of a resolved scenario.
+std::map<std::string, std::string> flat_values(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}: {}", source, e.source().begin.line, e.description()));
+  }
+  std::map<std::string, std::string> out;
+  const auto put = [&](const std::string& key, const toml::node& n) {
+    std::ostringstream os;
+    n.visit([&](const auto& v) { os << v; });
+    out[key] = os.str();
+  };
+  for (const auto& [k, v] : root) {
+    if (const toml::table* t = v.as_table()) {
+      for (const auto& [k2, v2] : *t) put(std::string(k.str()) + "." + std::string(k2.str()), v2);
+    } else {
+      put(std::string(k.str()), v);
+    }
+  }
+  return out;
+}
+}  // namespace
+
+ScenarioDifference resolved_difference(const std::string& first, const std::string& first_source,
+                                       const std::string& second, const std::string& second_source,
+                                       const std::vector<std::string>& ignore) {
+  if (first == second) return {};
+  const auto a = flat_values(first, first_source), b = flat_values(second, second_source);
+  std::set<std::string> keys;
+  for (const auto& [k, v] : a) keys.insert(k);
+  for (const auto& [k, v] : b) keys.insert(k);
+  for (const std::string& k : keys) {
+    if (std::find(ignore.begin(), ignore.end(), k) != ignore.end()) continue;
+    const auto ia = a.find(k), ib = b.find(k);
+    const std::string va = ia == a.end() ? "absent" : ia->second, vb = ib == b.end() ? "absent" : ib->second;
+    if (va != vb) return {k, va, vb};
+  }
+  return {};
+}
 
 FabricSpec fabric_preset(const std::string& name) {
   if (name == "style706") return FabricSpec{};

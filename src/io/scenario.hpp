@@ -116,6 +116,17 @@ struct Scenario {
 struct ProjectileSpec;
 ProjectileSpec projectile_spec_of(const Scenario& s);
 
+// The first value ("table.key") in which two resolved scenarios (TOML text as resolved_toml()
+// writes it) differ, with its value in each ("absent" where a side lacks the key); key "" when
+// they agree. Keys listed in `ignore` are not compared. Throws InputError, naming the source and
+// the line, where a text does not parse.
+struct ScenarioDifference {
+  std::string key, first, second;
+};
+ScenarioDifference resolved_difference(const std::string& first, const std::string& first_source,
+                                       const std::string& second, const std::string& second_source,
+                                       const std::vector<std::string>& ignore = {});
+
 // Apply a named preset to a fabric spec ("style706"); throws InputError.
 FabricSpec fabric_preset(const std::string& name);
 

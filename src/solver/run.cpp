@@ -76,7 +76,7 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
     for (const Vec3& v : {b.position, b.velocity, b.angular_momentum, b.force, b.torque}) w.put(v);
     w.put(b.orientation);
   }
-  write_file_atomic(path, w.bytes());
+  write_file_atomic(path, w.sealed(sizeof checkpoint_magic));  // the payload's checksum appended
 }
 
 nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, RunState& st, bool resumed) {
@@ -380,6 +380,7 @@ std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const Ru
     r.fail(fmt::format("a checkpoint of another weft version (format {}, this one reads {}): run the scenario again",
                        magic[7], checkpoint_magic[7]));
   if (std::string(magic.data(), 8) != std::string(checkpoint_magic, 8)) r.fail("wrong file signature");
+  r.check_seal();  // a damaged file is refused before any of it is used
   const std::string toml = r.get_str();
   const std::string source = r.get_str();
   s = Scenario::from_string(toml, path);
