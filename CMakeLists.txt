@@ -44,8 +44,43 @@ if(WEFT_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# What the build is made from (src/core/build_info.hpp: weft --version, summary.json): the commit
+# checked out at configure time ("unknown" outside a git checkout), the build type and the flags.
+# The configuration re-runs when the checkout's HEAD (or the branch it is on) moves.
+set(WEFT_COMMIT "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short=12 HEAD
+                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} RESULT_VARIABLE _weft_git_rc
+                  OUTPUT_VARIABLE _weft_commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(_weft_git_rc EQUAL 0 AND NOT _weft_commit STREQUAL "")
+    set(WEFT_COMMIT "${_weft_commit}")
+    set(_weft_git_files HEAD packed-refs)
+    execute_process(COMMAND ${GIT_EXECUTABLE} symbolic-ref -q HEAD WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                    OUTPUT_VARIABLE _weft_ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(NOT _weft_ref STREQUAL "")
+      list(APPEND _weft_git_files "${_weft_ref}")
+    endif()
+    foreach(_f IN LISTS _weft_git_files)
+      execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --git-path ${_f} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                      OUTPUT_VARIABLE _weft_path OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+      get_filename_component(_weft_path "${_weft_path}" ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+      if(EXISTS "${_weft_path}")
+        set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_weft_path}")
+      endif()
+    endforeach()
+  endif()
+endif()
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _weft_bt)
+get_directory_property(_weft_options COMPILE_OPTIONS)
+list(JOIN _weft_options " " _weft_options)
+set(WEFT_BUILD_TYPE "${CMAKE_BUILD_TYPE}")
+string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_weft_bt}} ${_weft_options} ${OpenMP_CXX_FLAGS}" WEFT_BUILD_FLAGS)
+set(WEFT_COMPILER "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+configure_file(src/core/build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp @ONLY)
+
 file(GLOB_RECURSE WEFT_SOURCES CONFIGURE_DEPENDS src/*.cpp)
-add_library(weft_core STATIC ${WEFT_SOURCES})
+add_library(weft_core STATIC ${WEFT_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp)
 target_include_directories(weft_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(weft_core PUBLIC OpenMP::OpenMP_CXX fmt::fmt nlohmann_json::nlohmann_json
                       tomlplusplus::tomlplusplus PkgConfig::CAIRO)
@@ -76,6 +111,7 @@ if(WEFT_BUILD_TESTS)
   add_test(NAME bad_input_corpus COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/bad_inputs.sh $<TARGET_FILE:weft>)
   add_test(NAME kill_and_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:weft>)
   add_test(NAME resume_refusals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/resume_refusals.sh $<TARGET_FILE:weft>)
+  add_test(NAME build_info COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/build_info.sh $<TARGET_FILE:weft>)
   add_test(NAME resume_extend COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/resume_extend.sh $<TARGET_FILE:weft>)
   add_test(NAME bench_checkpoint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/bench_checkpoint.sh $<TARGET_FILE:weft>)
   add_test(NAME thread_binding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/thread_binding.sh $<TARGET_FILE:weft>)

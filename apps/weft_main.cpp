@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "core/build_info.hpp"
 #include "huge_pages.hpp"
 #include "io/scenario.hpp"
 #include "solver/simulation.hpp"
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   using namespace weft;
   cli::ask_for_huge_pages(argv);
   CLI::App app{"weft: yarn-level impact simulation of woven armour (hybrid particle-element model)"};
+  app.set_version_flag("--version", version_line(), "print the release and the commit weft was built from");
   app.require_subcommand(1);
   // Command-line errors as one line, like every other bad input (interface.md).
   app.failure_message([](const CLI::App*, const CLI::Error& e) { return fmt::format("weft: error: {}\n", e.what()); });

@@ -11,6 +11,7 @@
 #include <memory>
 #include <sstream>
 
+#include "core/build_info.hpp"
 #include "core/cpu_affinity.hpp"
 #include "core/cpu_steal.hpp"
 #include "core/units.hpp"
@@ -208,6 +209,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   const double final_total = e.total();
   nlohmann::json out;
   out["scenario"] = s.name;
+  add_build_info(out);  // weft_version, weft_commit, build_type, build_flags, compiler
   out["complete"] = failure.empty();
   if (!failure.empty()) out["failure"] = failure;
   out["impact_velocity_m_s"] = st.v_impact * units::cm_us_to_m_s;
