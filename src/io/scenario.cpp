@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -136,6 +137,49 @@ void apply_override(toml::table& root, const std::string& assignment) {
 
 }  // namespace
 
+namespace {
+// "table.key" -> the value as TOML text, for every key of a resolved scenario.
+std::map<std::string, std::string> flat_values(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}: {}", source, e.source().begin.line, e.description()));
+  }
+  std::map<std::string, std::string> out;
+  const auto put = [&](const std::string& key, const toml::node& n) {
+    std::ostringstream os;
+    n.visit([&](const auto& v) { os << v; });
+    out[key] = os.str();
+  };
+  for (const auto& [k, v] : root) {
+    if (const toml::table* t = v.as_table()) {
+      for (const auto& [k2, v2] : *t) put(std::string(k.str()) + "." + std::string(k2.str()), v2);
+    } else {
+      put(std::string(k.str()), v);
+    }
+  }
+  return out;
+}
+}  // namespace
+
+ScenarioDifference resolved_difference(const std::string& first, const std::string& first_source,
+                                       const std::string& second, const std::string& second_source,
+                                       const std::vector<std::string>& ignore) {
+  if (first == second) return {};
+  const auto a = flat_values(first, first_source), b = flat_values(second, second_source);
+  std::set<std::string> keys;
+  for (const auto& [k, v] : a) keys.insert(k);
+  for (const auto& [k, v] : b) keys.insert(k);
+  for (const std::string& k : keys) {
+    if (std::find(ignore.begin(), ignore.end(), k) != ignore.end()) continue;
+    const auto ia = a.find(k), ib = b.find(k);
+    const std::string va = ia == a.end() ? "absent" : ia->second, vb = ib == b.end() ? "absent" : ib->second;
+    if (va != vb) return {k, va, vb};
+  }
+  return {};
+}
+
 FabricSpec fabric_preset(const std::string& name) {
   if (name == "style706") return FabricSpec{};
   throw InputError(fmt::format("unknown fabric preset '{}' (known: style706)", name));
@@ -146,6 +190,18 @@ Scenario Scenario::from_file(const std::string& path, const std::vector<std::str
   if (!in) throw InputError(fmt::format("{}: cannot open the scenario file", path));
   std::stringstream ss;
   ss << in.rdbuf();
+  // A file with nothing in it (or only comments) would silently run every default: refuse it.
+  bool has_content = false;
+  for (std::string line; !has_content && std::getline(ss, line);) {
+    const auto first = line.find_first_not_of(" \t\r");
+    has_content = first != std::string::npos && line[first] != '#';
+  }
+  if (!has_content)
+    throw InputError(fmt::format("{}: the scenario file is empty (no table or key in it); give at least the values "
+                                 "that differ from the defaults, e.g. [projectile] velocity_m_s = 300, or start "
+                                 "from examples/quick.toml", path));
+  ss.clear();
+  ss.seekg(0);
   Scenario s = from_string(ss.str(), path, overrides);
   if (s.name == "scenario") {
     std::string stem = path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
@@ -320,7 +376,7 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
   {  // [run]
     TableReader r(root["run"].as_table(), source, "run");
     r.get("end_time_us", s.run.end_time_us, 0.0, 1e6, true);
-    r.get("threads", s.run.threads, 0, 1024);
+    r.get("threads", s.run.threads, 0, kMaxThreads);
     r.get("time_step_safety", s.run.time_step_safety, 0.0, 1.0, true);
     r.get("skin_cm", s.run.skin_cm, 0.0, 1.0, true);
     r.get("skin_speed_steps", s.run.skin_speed_steps, 0.0, 1000.0);
