@@ -86,6 +86,10 @@ void print_outcomes(const std::vector<analysis::OutcomeFit>& fits) {
 int cmd_fit(const Opts& o) {
   try {
     if (o.outcomes) {
+      if (o.joint || o.model != analysis::kModelEq21 || o.method != analysis::kMethodLeastSquares || o.v0 > 0 ||
+          o.v50 > 0 || !o.table.empty())
+        throw analysis::InputError("--outcomes fits the perforation probability alone; --method, --model, --joint, "
+                                   "--v0, --v50 and --v0-v50 belong to the residual-velocity fits.");
       const auto shots = analysis::read_outcome_csv(o.csv, o.vr_column);
       const auto fits = analysis::fit_outcomes_all(shots, o.link);
       if (o.json) {

@@ -1035,6 +1035,9 @@ CorrelationFit fit_constrained(const std::vector<ImpactPoint>& points, const Con
     fit.points_skipped = skipped;
     return fit;
   }
+  if (const auto [lo, hi] = m.range(layers); !(lo <= hi))
+    throw InputError(fmt::format("fit for {}: V0 = {} m/s leaves no room for V50 in [{}, {}] m/s.",
+                                 describe_group(points), m.v0_fixed, lo, hi));
   const Profile pr = profile_over_range(m, layers);
   CorrelationFit fit;
   label_fit(fit, points);

@@ -160,6 +160,19 @@ TEST(ConstrainedFit, WithoutAPerforationNothingIsFittedAndV50IsAboveTheHighestSt
   EXPECT_TRUE(j.at("v50_ci95_m_s")[1].is_null());
 }
 
+TEST(ConstrainedFit, AStopAndAPerforationAtOneSpeedPinV50) {
+  auto pts = eq21_points(speeds(200, 25, 10), 0.0, 1);
+  pts.push_back({1, 180, 0, "", ""});
+  pts.push_back({1, 180, 9, "", ""});
+  const wa::CorrelationFit f = wa::fit_constrained(pts, {});
+  EXPECT_DOUBLE_EQ(f.v50_m_s, 180.0);
+  EXPECT_DOUBLE_EQ(f.interval.low, 180.0);
+  EXPECT_DOUBLE_EQ(f.interval.high, 180.0);
+  wa::ConstrainedFitOptions held;
+  held.v0 = 500;  // above every allowed V50
+  EXPECT_THROW(wa::fit_constrained(pts, held), wa::InputError);
+}
+
 TEST(ConstrainedFit, JsonCarriesTheIntervalKeys) {
   const auto f = wa::fit_constrained(eq21_points(speeds(150, 25, 15), 3.0, 3), {});
   const nlohmann::json j = wa::to_json(f);
