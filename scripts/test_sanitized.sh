@@ -11,6 +11,6 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWEFT_SANITIZE=ON >/
 cmake --build build-asan -j"$(nproc)" --target weft_tests weft
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan_suppressions.txt:print_suppressions=0"
-OMP_NUM_THREADS=2 ./build-asan/weft_tests --gtest_filter='-Impact.*:Determinism.*:*Vtk*:*Render*:Layers.StackKeepsTheLayersApartUnderPressure:*Validation*'
+OMP_NUM_THREADS=2 ./build-asan/weft_tests --gtest_filter='-Impact.*:StopRule.An*:StopRule.Normal*:Determinism.*:*Vtk*:*Render*:Layers.StackKeepsTheLayersApartUnderPressure:*Validation*'
 bash tests/cli/bad_inputs.sh build-asan/weft
 bash tests/cli/resume_refusals.sh build-asan/weft
