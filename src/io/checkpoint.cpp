@@ -49,9 +49,9 @@ void BinaryReader::check_seal() {
   d_.resize(end);
 }
 
-std::string read_checkpoint_scenario(const std::string& path) {
+BinaryReader open_checkpoint(const std::string& path, const std::string& missing) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open the checkpoint", path));
+  if (!in) throw InputError(fmt::format("{}: {}", path, missing));
   std::stringstream ss;
   ss << in.rdbuf();
   BinaryReader r(ss.str(), path);
@@ -60,8 +60,12 @@ std::string read_checkpoint_scenario(const std::string& path) {
     r.fail(fmt::format("a checkpoint of another weft version (format {}, this one reads {}): run the scenario again",
                        magic[7], checkpoint_magic[7]));
   if (std::string(magic.data(), 8) != std::string(checkpoint_magic, 8)) r.fail("wrong file signature");
-  r.check_seal();
-  return r.get_str();
+  r.check_seal();  // a damaged file is refused before any of it is used
+  return r;
+}
+
+std::string read_checkpoint_scenario(const std::string& path) {
+  return open_checkpoint(path, "cannot open the checkpoint").get_str();
 }
 
 }  // namespace weft

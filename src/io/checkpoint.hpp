@@ -93,6 +93,10 @@ std::uint64_t checkpoint_checksum(const char* data, std::size_t n);
 
 // The resolved scenario (TOML text) stored in the checkpoint at `path`, after checking its
 // signature and checksum; throws InputError (not a usable checkpoint) otherwise.
+// Opens a checkpoint for reading: its bytes, the signature and format checked and the checksum
+// verified, the reader placed after the signature; `missing` is the sentence for a file that
+// cannot be opened.
+BinaryReader open_checkpoint(const std::string& path, const std::string& missing);
 std::string read_checkpoint_scenario(const std::string& path);
 
 }  // namespace weft

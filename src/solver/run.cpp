@@ -372,17 +372,7 @@ namespace {
 std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const RunOptions& opt, Scenario& s,
                                             RunState& st) {
   const std::string path = run_dir + "/checkpoint.bin";
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: no checkpoint to resume (run with output.checkpoint_interval_us > 0)", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  BinaryReader r(ss.str(), path);
-  const auto magic = r.get<std::array<char, 8>>();
-  if (std::string(magic.data(), 7) == std::string(checkpoint_magic, 7) && magic[7] != checkpoint_magic[7])
-    r.fail(fmt::format("a checkpoint of another weft version (format {}, this one reads {}): run the scenario again",
-                       magic[7], checkpoint_magic[7]));
-  if (std::string(magic.data(), 8) != std::string(checkpoint_magic, 8)) r.fail("wrong file signature");
-  r.check_seal();  // a damaged file is refused before any of it is used
+  BinaryReader r = open_checkpoint(path, "no checkpoint to resume (run with output.checkpoint_interval_us > 0)");
   const std::string toml = r.get_str();
   const std::string source = r.get_str();
   s = Scenario::from_string(toml, path);
