@@ -117,6 +117,7 @@ if(WEFT_BUILD_TESTS)
   add_test(NAME thread_binding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/thread_binding.sh $<TARGET_FILE:weft>)
   add_test(NAME machine_probe COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/machine_probe.sh $<TARGET_FILE:weft_machine_probe>)
   add_test(NAME compare_lammps_script COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/compare_lammps.sh $<TARGET_FILE:weft>)
+  add_test(NAME v50_replicas COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/v50_replicas.sh $<TARGET_FILE:weft>)
   add_test(NAME scaling_script COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/scaling_script.sh $<TARGET_FILE:weft>)
 endif()
 

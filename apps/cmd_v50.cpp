@@ -22,7 +22,7 @@ struct Opts {
   std::string path, out;
   std::vector<std::string> sets;
   double low = 0, high = 0, resolution = 10, v0 = -1;
-  int max_runs = 30, threads = 0;
+  int max_runs = 30, threads = 0, replicas = 1;
   bool json = false, quiet = false;
 };
 
@@ -40,9 +40,14 @@ std::string interval_text(double low, double high) {
 
 int cmd_v50(const Opts& o) {
   const Scenario base = Scenario::from_file(o.path, o.sets);  // bad input: exit 2 before any run
+  if (o.replicas > 1 && base.physics.strength_scatter == "none")
+    throw InputError(fmt::format("--replicas {} needs strength scatter: every replica of a deterministic run is the "
+                                 "same (--set physics.strength_scatter=weibull)", o.replicas));
   const std::string out = o.out.empty() ? "runs/" + base.name + "_v50" : o.out;
   const std::string exe = analysis::self_executable();
-  const int threads = o.threads > 0 ? o.threads : analysis::available_cores();
+  const int cores = analysis::available_cores();
+  const int threads = o.threads > 0 ? o.threads : std::max(1, cores / std::min(o.replicas, cores));
+  const int parallel = std::max(1, std::min(o.replicas, cores / threads));
 
   analysis::BallisticLimitOptions lo;
   if (o.low > 0) lo.low = o.low;
@@ -50,36 +55,50 @@ int cmd_v50(const Opts& o) {
   lo.start_m_s = base.projectile.velocity_m_s;
   lo.resolution_m_s = o.resolution;
   lo.max_runs = o.max_runs;
+  lo.replicas = o.replicas;
   if (o.v0 >= 0) lo.v0_m_s = o.v0;
 
+  // One speed: its replicas side by side, replica k with strength seed (the scenario's) + k.
   std::vector<analysis::SweepRow> rows;
-  const auto residual = [&](double vi) -> double {
+  const auto residuals = [&](double vi) -> std::vector<double> {
     std::vector<std::string> sets = o.sets;
     sets.push_back(fmt::format("projectile.velocity_m_s={:.17g}", vi));
     Scenario::from_file(o.path, sets);  // the speed itself may be out of range: exit 2
-    std::vector<analysis::RunJob> jobs(1);
-    auto& job = jobs[0];
-    job.out_dir = out + "/" + analysis::speed_label(vi);
-    job.args = {"run", o.path, "--out", job.out_dir, "--threads", std::to_string(threads)};
-    for (const auto& s : sets) {
-      job.args.push_back("--set");
-      job.args.push_back(s);
+    std::vector<analysis::RunJob> jobs(static_cast<std::size_t>(o.replicas));
+    for (int k = 0; k < o.replicas; ++k) {
+      auto& job = jobs[static_cast<std::size_t>(k)];
+      job.out_dir = out + "/" + analysis::speed_label(vi) + (o.replicas > 1 ? fmt::format("_r{}", k) : "");
+      job.args = {"run", o.path, "--out", job.out_dir, "--threads", std::to_string(threads)};
+      for (const auto& s : sets) {
+        job.args.push_back("--set");
+        job.args.push_back(s);
+      }
+      if (o.replicas > 1) {
+        job.args.push_back("--set");
+        job.args.push_back(fmt::format("physics.strength_seed={}", static_cast<long long>(base.physics.strength_seed) + k));
+      }
     }
-    if (!o.quiet) fmt::print(stderr, "weft v50: run {} at {:.2f} m/s ({})\n", rows.size() + 1, vi, job.out_dir);
-    analysis::run_jobs(exe, jobs, analysis::JobPlan{1, threads});
-    rows.push_back(analysis::sweep_row(job, vi, base.fabric.layers));
-    const auto& r = rows.back();
     if (!o.quiet)
-      fmt::print(stderr, "weft v50:   -> {} {} ({:.1f} s)\n", r.outcome,
-                 r.failed() ? r.message : fmt::format("{:.1f} m/s", r.vr_m_s), r.wall_seconds);
-    if (r.outcome == "stopped") return 0.0;
-    if (r.outcome == "perforated") return std::max(r.vr_m_s, std::numeric_limits<double>::min());
-    return std::numeric_limits<double>::quiet_NaN();  // failed or still in contact: undecided
+      fmt::print(stderr, "weft v50: speed {} at {:.2f} m/s ({}{})\n", rows.size() / o.replicas + 1, vi,
+                 jobs[0].out_dir, o.replicas > 1 ? fmt::format(", {} replicas", o.replicas) : "");
+    analysis::run_jobs(exe, jobs, analysis::JobPlan{parallel, threads});
+    std::vector<double> vr;
+    for (const auto& job : jobs) {
+      rows.push_back(analysis::sweep_row(job, vi, base.fabric.layers));
+      const auto& r = rows.back();
+      if (!o.quiet)
+        fmt::print(stderr, "weft v50:   -> {} {} ({:.1f} s)\n", r.outcome,
+                   r.failed() ? r.message : fmt::format("{:.1f} m/s", r.vr_m_s), r.wall_seconds);
+      if (r.outcome == "stopped") vr.push_back(0.0);
+      else if (r.outcome == "perforated") vr.push_back(std::max(r.vr_m_s, std::numeric_limits<double>::min()));
+      else vr.push_back(std::numeric_limits<double>::quiet_NaN());  // failed or still in contact: undecided
+    }
+    return vr;
   };
 
   analysis::BallisticLimitResult res;
   try {
-    res = analysis::find_ballistic_limit(residual, lo);  // checks the options before any run
+    res = analysis::find_ballistic_limit(residuals, lo);  // checks the options before any run
   } catch (const analysis::InputError& e) {
     throw InputError(e.what());
   }
@@ -93,6 +112,7 @@ int cmd_v50(const Opts& o) {
   for (std::size_t i = 0; i < rows.size(); ++i) {
     json r = analysis::to_json(rows[i]);
     r["phase"] = res.runs[i].phase;
+    r["replica"] = res.runs[i].replica;
     runs.push_back(r);
   }
   j["runs"] = runs;
@@ -105,6 +125,12 @@ int cmd_v50(const Opts& o) {
     for (std::size_t i = 0; i < rows.size(); ++i)
       fmt::print("{:>4} {:<10} {:>9.2f} {:>9} {:<18} {:>8.1f}\n", i + 1, res.runs[i].phase, rows[i].vi_m_s,
                  fmt_or_dash(rows[i].vr_m_s), rows[i].outcome, rows[i].wall_seconds);
+    if (o.replicas > 1) {
+      fmt::print("{:>9} {:>8} {:>12} {:>11}\n", "Vi m/s", "decided", "perforations", "P(perf)");
+      for (const auto& sp : res.speeds)
+        fmt::print("{:>9.2f} {:>8} {:>12} {:>11}\n", sp.vi_m_s, sp.decided, sp.perforations,
+                   fmt_or_dash(sp.probability, "{:.2f}"));
+    }
     fmt::print("search: {}\n", res.status);
     if (!rows.empty() && rows.back().outcome == "in_contact_at_end")
       fmt::print("hint: the last run was still in contact at its end time (see {}/history.csv); a longer "
@@ -147,7 +173,11 @@ Registered register_v50(CLI::App& app) {
   c->add_option("--high", o->high, "first speed to try, expected to perforate (m/s)")->check(CLI::PositiveNumber);
   c->add_option("--resolution", o->resolution, "stop when the bracket is at most this wide (m/s, default 10)")
       ->check(CLI::PositiveNumber);
-  c->add_option("--max-runs", o->max_runs, "most runs in all (default 30)")->check(CLI::Range(2, 1000));
+  c->add_option("--max-runs", o->max_runs, "most speeds tried (default 30; each speed is --replicas runs)")
+      ->check(CLI::Range(2, 1000));
+  c->add_option("--replicas", o->replicas, "runs per speed, each with its own strength draw (strength seed + k; "
+                                           "needs physics.strength_scatter = \"weibull\"; default 1)")
+      ->check(CLI::Range(1, 1000));
   c->add_option("--v0", o->v0, "hold V0 of eq 2.1 at this value in the fit (m/s; default: fitted with >= 4 "
                                "perforations, else 0)")
       ->check(CLI::NonNegativeNumber);

@@ -65,7 +65,9 @@ TEST(CheckpointSeal, TheScenarioIsReadOnItsOwn) {
     weft::read_checkpoint_scenario(p.string());
     ADD_FAILURE() << "a format-4 checkpoint was read";
   } catch (const weft::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("another weft version (format 4, this one reads 5)"), std::string::npos)
+    const std::string expected = std::string("another weft version (format 4, this one reads ") +
+                                 weft::checkpoint_magic[7] + ")";
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos)
         << e.what();
   }
   std::filesystem::remove(p);

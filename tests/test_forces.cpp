@@ -771,3 +771,30 @@ TEST(FailureAverage, CountsChainBarsOnlyAndTheirStrainInTensionOnly) {
   EXPECT_EQ(p.avg_strain[3], 0.0);  // only a pair bar: no chain strain
   EXPECT_LT(p.fy[3], 0.0);          // (yet the pair bar pulls it back)
 }
+
+// With strength scatter the criterion compares each particle's average strain with its own
+// failure strain, w_i eps_f: a yarn pulled to 0.9 eps_f fails exactly at its particles whose
+// factor is below 0.9, and at no other.
+TEST(FailureAverage, WithStrengthScatterAYarnFailsWhereItsFactorIsBelowItsStrain) {
+  Scenario s = Scenario::from_string(test::test_patch_toml("yarn_pull"), "yarn_pull.toml");
+  s.physics.rate_dependent_failure = false;
+  s.physics.melt_failure = false;
+  s.physics.strength_scatter = "weibull";
+  s.physics.strength_weibull_modulus = 4;  // wide, so that some of one yarn's particles are weak
+  Simulation sim(s);
+  const double eps_f = sim.params.failure.eps_f0;
+  const std::vector<std::size_t> yarn = pull_warp_yarn(sim, 0.9 * eps_f);
+  sim.recompute();
+  sim.step();
+  auto& p = sim.particles;
+  std::set<std::size_t> in_yarn(yarn.begin(), yarn.end());
+  int weak = 0, strong = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const bool expect_failing = in_yarn.count(i) > 0 && p.strength[i] < 0.9 * (1 - 1e-9);
+    if (in_yarn.count(i) && std::abs(p.strength[i] - 0.9) < 1e-6) continue;  // (on the edge)
+    ASSERT_EQ(p.failing[i] != 0, expect_failing) << "particle " << i << ", factor " << p.strength[i];
+    (expect_failing ? weak : strong) += in_yarn.count(i) > 0;
+  }
+  EXPECT_GT(weak, 0);
+  EXPECT_GT(strong, 0);
+}

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -26,6 +27,7 @@ void check_options(const BallisticLimitOptions& o) {
   if (!finite_pos(o.min_speed_m_s) || !(std::isfinite(o.max_speed_m_s) && o.max_speed_m_s > o.min_speed_m_s))
     throw InputError(fmt::format("ballistic limit: the speed range [{}, {}] m/s is not valid.", o.min_speed_m_s,
                                  o.max_speed_m_s));
+  if (o.replicas < 1) throw InputError(fmt::format("ballistic limit: at least 1 replica is needed, got {}.", o.replicas));
   if (o.max_runs < 2) throw InputError(fmt::format("ballistic limit: at least 2 runs are needed, got {}.", o.max_runs));
   const auto in_range = [&](double v) { return std::isfinite(v) && v >= o.min_speed_m_s && v <= o.max_speed_m_s; };
   for (const auto& [name, v] : {std::pair{"low", o.low}, std::pair{"high", o.high}}) {
@@ -44,13 +46,15 @@ void check_options(const BallisticLimitOptions& o) {
 
 class Search {
  public:
-  Search(const std::function<double(double)>& residual, const BallisticLimitOptions& o) : residual_(residual), o_(o) {}
+  Search(const std::function<std::vector<double>(double)>& residuals, const BallisticLimitOptions& o)
+      : residuals_(residuals), o_(o) {}
 
   BallisticLimitResult run() {
     BallisticLimitResult r;
     r.resolution_m_s = o_.resolution_m_s;
     r.status = search();
     r.runs = runs_;
+    r.speeds = speeds_;
     r.bracketed = has_stop() && has_perforation();
     if (r.bracketed) {
       r.stopped_m_s = highest_stop_;
@@ -69,31 +73,45 @@ class Search {
  private:
   bool has_stop() const { return std::isfinite(highest_stop_); }
   bool has_perforation() const { return std::isfinite(lowest_perforation_); }
-  bool budget_left() const { return static_cast<int>(runs_.size()) < o_.max_runs; }
+  // (max_runs counts speeds: each speed is one run, or one set of replicas)
+  bool budget_left() const { return static_cast<int>(speeds_.size()) < o_.max_runs; }
 
-  // Runs one speed; returns false if the run gave no decision.
+  // Runs one speed (all its replicas); returns false if any of them gave no decision.
   bool evaluate(double vi, const char* phase) {
-    LimitRun run;
-    run.index = static_cast<int>(runs_.size());
-    run.phase = phase;
-    run.vi_m_s = vi;
-    const double vr = residual_(vi);
-    run.decided = std::isfinite(vr) && vr >= 0;
-    run.vr_m_s = run.decided ? vr : kNaN;
-    run.perforated = run.decided && vr > 0;
-    runs_.push_back(run);
-    if (!run.decided) {
+    const std::vector<double> vr = residuals_(vi);
+    if (static_cast<int>(vr.size()) != o_.replicas)
+      throw std::logic_error(fmt::format("ballistic limit: {} residuals for {} replicas", vr.size(), o_.replicas));
+    LimitSpeed speed;
+    speed.vi_m_s = vi;
+    speed.replicas = o_.replicas;
+    for (int k = 0; k < o_.replicas; ++k) {
+      LimitRun run;
+      run.index = static_cast<int>(runs_.size());
+      run.phase = phase;
+      run.replica = k;
+      run.vi_m_s = vi;
+      run.decided = std::isfinite(vr[k]) && vr[k] >= 0;
+      run.vr_m_s = run.decided ? vr[k] : kNaN;
+      run.perforated = run.decided && vr[k] > 0;
+      runs_.push_back(run);
+      speed.decided += run.decided;
+      speed.perforations += run.perforated;
+    }
+    speed.probability = speed.decided ? static_cast<double>(speed.perforations) / speed.decided : kNaN;
+    speed.perforated = speed.decided == speed.replicas && 2 * speed.perforations >= speed.replicas;
+    speeds_.push_back(speed);
+    if (speed.decided < speed.replicas) {
       ++undecided_;
       return false;
     }
-    if (run.perforated) lowest_perforation_ = std::isfinite(lowest_perforation_) ? std::min(lowest_perforation_, vi) : vi;
+    if (speed.perforated) lowest_perforation_ = std::isfinite(lowest_perforation_) ? std::min(lowest_perforation_, vi) : vi;
     else highest_stop_ = std::isfinite(highest_stop_) ? std::max(highest_stop_, vi) : vi;
     return true;
   }
 
   std::string undecided_message(double vi) const {
-    return fmt::format("the run at {:.1f} m/s gave no decision (failed, or still in contact at the end time); "
-                       "the search stopped there", vi);
+    return fmt::format("{} at {:.1f} m/s gave no decision (failed, or still in contact at the end time); "
+                       "the search stopped there", o_.replicas > 1 ? "a replica" : "the run", vi);
   }
 
   std::string search() {
@@ -150,12 +168,13 @@ class Search {
       if (!evaluate(mid, "bisection")) return undecided_message(mid);
     }
     return fmt::format("bracket [{:.1f}, {:.1f}] m/s is within the resolution {:.1f} m/s after {} runs", highest_stop_,
-                       lowest_perforation_, o_.resolution_m_s, runs_.size());
+                       lowest_perforation_, o_.resolution_m_s, speeds_.size());
   }
 
-  const std::function<double(double)>& residual_;
+  const std::function<std::vector<double>(double)>& residuals_;
   const BallisticLimitOptions& o_;
   std::vector<LimitRun> runs_;
+  std::vector<LimitSpeed> speeds_;
   double highest_stop_ = kNaN;
   double lowest_perforation_ = kNaN;
   int undecided_ = 0;
@@ -205,10 +224,18 @@ std::optional<OutcomeFit> fit_limit_outcomes(const std::vector<LimitRun>& runs, 
   return std::nullopt;
 }
 
-BallisticLimitResult find_ballistic_limit(const std::function<double(double)>& residual,
+BallisticLimitResult find_ballistic_limit(const std::function<std::vector<double>(double)>& residuals,
                                           const BallisticLimitOptions& options) {
   check_options(options);
-  return Search(residual, options).run();
+  return Search(residuals, options).run();
+}
+
+BallisticLimitResult find_ballistic_limit(const std::function<double(double)>& residual,
+                                          const BallisticLimitOptions& options) {
+  if (options.replicas != 1)
+    throw InputError("ballistic limit: a single-run model takes 1 replica per speed.");
+  const std::function<std::vector<double>(double)> one = [&](double vi) { return std::vector<double>{residual(vi)}; };
+  return find_ballistic_limit(one, options);
 }
 
 nlohmann::json to_json(const BallisticLimitResult& r) {
@@ -216,13 +243,24 @@ nlohmann::json to_json(const BallisticLimitResult& r) {
   for (const LimitRun& run : r.runs) {
     runs.push_back({{"index", run.index},
                     {"phase", run.phase},
+                    {"replica", run.replica},
                     {"vi_m_s", run.vi_m_s},
                     {"vr_m_s", number_or_null(run.vr_m_s)},
                     {"decided", run.decided},
                     {"perforated", run.perforated}});
   }
+  nlohmann::json speeds = nlohmann::json::array();
+  for (const LimitSpeed& sp : r.speeds)
+    speeds.push_back({{"vi_m_s", sp.vi_m_s},
+                      {"replicas", sp.replicas},
+                      {"decided", sp.decided},
+                      {"perforations", sp.perforations},
+                      {"probability", number_or_null(sp.probability)},
+                      {"perforated", sp.perforated}});
   return {
       {"resolution_m_s", r.resolution_m_s},
+      {"replicas", r.speeds.empty() ? 1 : r.speeds.front().replicas},
+      {"speeds", speeds},
       {"bracketed", r.bracketed},
       {"converged", r.converged},
       {"stopped_m_s", number_or_null(r.stopped_m_s)},

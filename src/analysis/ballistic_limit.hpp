@@ -27,6 +27,12 @@
 //     outcomes: V10, V50 and V90 with 95 % intervals. A deterministic simulation separates its
 //     outcomes (every stop below every perforation), so the three share the bracket's middle
 //     and their intervals say how far the runs rule a spread out.
+//
+// Replicas. With strength scatter (physics.strength_scatter) the outcome at a speed is a chance:
+// `replicas` = N runs it N times (N seeds), and the speed counts, for steps 1-2, as a perforation
+// where at least half of them perforated, as a stop where fewer did. Its perforation fraction is
+// reported per speed, and the outcome fit of step 4 takes every replica as one shot, so V10, V50
+// and V90 then come from overlapping outcomes with finite intervals.
 #include <functional>
 #include <optional>
 #include <string>
@@ -50,19 +56,30 @@ struct BallisticLimitOptions {
   int max_runs = 30;           // total runs allowed (bracketing and bisection together)
   std::optional<double> v0_m_s;  // V0 of eq 2.1 held fixed in the fit; unset: free V0 with >= 4
                                  // decided runs (and >= 2 perforations), else V0 = 0
+  int replicas = 1;              // runs per speed (each with its own strength draw), >= 1
 };
 
 struct LimitRun {
   int index = 0;            // order in which the run was made (0-based)
   std::string phase;        // "bracket" or "bisection"
+  int replica = 0;          // which of the speed's replicas (0-based)
   double vi_m_s = 0;
   double vr_m_s = 0;        // NaN when undecided
   bool decided = false;
   bool perforated = false;  // decided && vr > 0
 };
 
+// One speed's replicas together.
+struct LimitSpeed {
+  double vi_m_s = 0;
+  int replicas = 0, decided = 0, perforations = 0;
+  double probability = 0;   // perforations / decided (NaN when none decided)
+  bool perforated = false;  // the speed's side in the search: probability >= 1/2
+};
+
 struct BallisticLimitResult {
   std::vector<LimitRun> runs;
+  std::vector<LimitSpeed> speeds;  // in the order tried
   bool bracketed = false;   // a stop and a perforation were found
   bool converged = false;   // bracketed and the bracket is at most the resolution wide
   double stopped_m_s = 0;     // highest impact speed that stopped (valid when bracketed)
@@ -81,6 +98,10 @@ struct BallisticLimitResult {
 // propagate.
 BallisticLimitResult find_ballistic_limit(const std::function<double(double)>& residual,
                                           const BallisticLimitOptions& options);
+// The same with replicas: `residuals(vi)` runs options.replicas runs at vi and returns their
+// residual velocities (each as above), in replica order.
+BallisticLimitResult find_ballistic_limit(const std::function<std::vector<double>(double)>& residuals,
+                                          const BallisticLimitOptions& options);
 
 // Fits eq 2.1 to decided runs (perforations with their Vr, stops as 0), as step 3 above. Returns
 // nullopt, with the reason in `note`, when there is nothing to fit (no decided run, or no
@@ -94,8 +115,9 @@ std::optional<OutcomeFit> fit_limit_outcomes(const std::vector<LimitRun>& runs,
                                              const std::string& link = std::string(kLinkLogit));
 
 // JSON: resolution_m_s, bracketed, converged, stopped_m_s, perforated_m_s, bracket_width_m_s,
-// v50_bisection_m_s, v50_bisection_half_width_m_s, status, runs [{index, phase, vi_m_s, vr_m_s,
-// decided, perforated}], fit (to_json of the fit, or null), fit_note, outcome_fit (to_json of the
+// v50_bisection_m_s, v50_bisection_half_width_m_s, status, replicas, runs [{index, phase, replica,
+// vi_m_s, vr_m_s, decided, perforated}], speeds [{vi_m_s, replicas, decided, perforations,
+// probability, perforated}], fit (to_json of the fit, or null), fit_note, outcome_fit (to_json of the
 // OutcomeFit, or null). Non-finite numbers are null.
 nlohmann::json to_json(const BallisticLimitResult& result);
 

@@ -84,7 +84,7 @@ class BinaryReader {
 };
 
 // 2: no per-bar energies; 3: no per-bar damage (BondTable::damage_of); 4: no checksum
-inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '5'};
+inline constexpr char checkpoint_magic[8] = {'W', 'E', 'F', 'T', 'C', 'K', 'P', '6'};
 
 // 64-bit checksum: 8-byte words (then the tail bytes) folded in by xor, multiply by the FNV
 // prime and xorshift, each step a bijection of the state, so any change within one word always

@@ -73,8 +73,9 @@ class TableReader {
       value = *n->value<std::string>();
     } else if constexpr (std::is_integral_v<T>) {
       if (!n->is_integer()) throw InputError(fmt::format("{}: key '{}' must be an integer", loc, name));
-      value = static_cast<T>(*n->value<std::int64_t>());
-      check_range(loc, name, static_cast<double>(value), lo, hi, lo_exclusive);
+      const std::int64_t v = *n->value<std::int64_t>();
+      check_range(loc, name, static_cast<double>(v), lo, hi, lo_exclusive);  // (before the cast can wrap)
+      value = static_cast<T>(v);
     } else {
       if (!n->is_number()) throw InputError(fmt::format("{}: key '{}' must be a number", loc, name));
       value = *n->value<double>();
@@ -350,6 +351,10 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("strain_rate_gamma_us", s.physics.strain_rate_gamma_us, 0.0, 1e6);
     r.get("threshold_strain_rate_per_s", s.physics.threshold_strain_rate_per_s, 0.0, 1e12);
     r.get("melt_failure", s.physics.melt_failure);
+    r.choice("strength_scatter", s.physics.strength_scatter, {"none", "weibull"});
+    r.get("strength_weibull_modulus", s.physics.strength_weibull_modulus, 1.0, 1000.0);
+    r.get("strength_gauge_length_cm", s.physics.strength_gauge_length_cm, 0.0, 1e4);
+    r.get("strength_seed", s.physics.strength_seed, 0, 2147483647);
     r.get("initial_temperature_k", s.physics.initial_temperature_k, 0.0, 5000.0, true);
     if (reference_model) s.physics.friction_law = "reference";  // eqs 5.30-5.40 as printed
     r.choice("friction_law", s.physics.friction_law, {"coulomb", "reference"});
@@ -494,6 +499,10 @@ std::string Scenario::resolved_toml() const {
                                   {"strain_rate_gamma_us", physics.strain_rate_gamma_us},
                                   {"threshold_strain_rate_per_s", physics.threshold_strain_rate_per_s},
                                   {"melt_failure", physics.melt_failure},
+                                  {"strength_scatter", physics.strength_scatter},
+                                  {"strength_weibull_modulus", physics.strength_weibull_modulus},
+                                  {"strength_gauge_length_cm", physics.strength_gauge_length_cm},
+                                  {"strength_seed", physics.strength_seed},
                                   {"initial_temperature_k", physics.initial_temperature_k},
                                   {"friction_law", physics.friction_law},
                                   {"friction_coefficient", physics.friction_coefficient},

@@ -76,6 +76,12 @@ struct Scenario {
     double strain_rate_gamma_us = 1.0;   // gamma of eq 4.55 (Table 4.1)
     double threshold_strain_rate_per_s = 0.0;  // eps_dot_0 of eq 4.55
     bool melt_failure = true;            // damage once the melt/char temperature is reached
+    // Strength scatter (docs/physics.md "Strength scatter"): "none", or "weibull": each fabric
+    // particle's failure strain scaled by a Weibull factor of mean 1 at the gauge length.
+    std::string strength_scatter = "none";
+    double strength_weibull_modulus = 12.0;  // m (single aramid yarns: 8-14)
+    double strength_gauge_length_cm = 0.0;   // 0 = the fabric's full-resolution chain bar length
+    int strength_seed = 1;                   // the draws' stream; same seed, same fabric
     double initial_temperature_k = 293;
     // Contact friction on every contact (yarn, layer, projectile; eqs 5.30-5.42, docs/physics.md
     // "Friction"): "coulomb" (weft's: mu_f p_c + tau at the contact point) or "reference" (eqs

@@ -39,7 +39,7 @@ std::size_t ParticleState::add(const ParticleInit& p) {
   vol_free.push_back(v); vol_ref.push_back(v); vol.push_back(v); vol_prev.push_back(v); heat.push_back(0);
   internal_energy.push_back(0); pressure.push_back(0); temperature.push_back(0);
   stiffness.push_back(0); rot_stiffness.push_back(0);
-  damage.push_back(0); failure_strain.push_back(0); avg_strain.push_back(0); avg_strain_prev.push_back(0);
+  damage.push_back(0); failure_strain.push_back(0); strength.push_back(1); avg_strain.push_back(0); avg_strain_prev.push_back(0);
   failing.push_back(0);
   material.push_back(p.material); layer.push_back(p.layer); yarn.push_back(p.yarn); body.push_back(p.body);
   kind.push_back(static_cast<std::uint8_t>(p.kind)); fixed.push_back(p.fixed ? 1 : 0);

@@ -50,6 +50,7 @@ struct ParticleState {
   // failure
   std::vector<double> damage;          // d in [0, 1]
   std::vector<double> failure_strain;  // eps_f (evolves by eq 4.55)
+  std::vector<double> strength;        // factor on eps_f (strength scatter; 1 without)
   std::vector<double> avg_strain;      // eq 4.42
   std::vector<double> avg_strain_prev;
   std::vector<std::uint8_t> failing;   // Lambda of eq 4.43
@@ -71,7 +72,7 @@ struct ParticleState {
     for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &fx, &fy, &fz, &x0, &y0, &z0, &qw, &qx, &qy, &qz, &lx, &ly,
                     &lz, &tx, &ty, &tz, &ax, &ay, &az, &inv_ix, &inv_iy, &inv_iz, &mass, &inv_mass, &vol_free,
                     &vol_ref, &vol, &internal_energy, &pressure, &temperature, &heat, &vol_prev, &stiffness,
-                    &rot_stiffness, &damage, &failure_strain, &avg_strain, &avg_strain_prev})
+                    &rot_stiffness, &damage, &failure_strain, &strength, &avg_strain, &avg_strain_prev})
       f(*v);
     for (auto* v : {&material, &layer, &yarn, &body}) f(*v);
     for (auto* v : {&kind, &fixed, &failing}) f(*v);

@@ -309,6 +309,19 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
                s.physics.model, fm.name, s.fabric.yarn_scale, s.fabric.yarn_scale == 1 ? " (reference geometry)" : " (coarse: lengths x k)",
                g.areal_density, g.solid_volume, s.physics.friction_law, sim.params.contact.friction.coulomb_coefficient,
                fm.friction_stress * units::mbar_to_mpa, s.physics.friction_stick_mass);
+    if (sim.params.strength.gauge_length_cm > 0) {
+      double lo = 1e300, hi = 0, sum = 0;
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < sim.particles.size(); ++i) {
+        if (sim.particles.kind[i] != static_cast<std::uint8_t>(ParticleKind::fabric)) continue;
+        const double w = sim.particles.strength[i];
+        lo = std::min(lo, w); hi = std::max(hi, w); sum += w; ++n;
+      }
+      fmt::print(stderr, "weft: strength scatter weibull (m {:.3g}, gauge length {:.5f} cm, seed {}) | failure-strain "
+                 "factor mean {:.4f}, min {:.4f}, max {:.4f} over {} fabric particles\n",
+                 sim.params.strength.modulus, sim.params.strength.gauge_length_cm, s.physics.strength_seed,
+                 n ? sum / n : 0.0, lo, hi, n);
+    }
     if (fm.eos.kind == EosKind::mixture) {
       const MixtureEos& mx = fm.eos.mixture;
       std::string parts;

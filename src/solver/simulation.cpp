@@ -176,6 +176,10 @@ Simulation::Simulation(const Scenario& s) {
   params.time_step_safety = s.run.time_step_safety;
   params.skin = s.run.skin_cm;
   params.skin_speed_steps = s.run.skin_speed_steps;
+  if (s.physics.strength_scatter == "weibull") {  // (before the sort: draws follow generation order)
+    params.strength = {s.physics.strength_weibull_modulus, s.physics.strength_gauge_length_cm};
+    scatter_strength(static_cast<std::uint64_t>(s.physics.strength_seed), s.fabric.yarn_scale);
+  }
   sort_particles_spatially();
   initialize();
 }
@@ -223,6 +227,34 @@ void Simulation::sort_particles_spatially() {
     bonds.bj[b] = where[bonds.bj[b]];
   }
   bonds.sort_by_particle();
+}
+
+// Each fabric particle's strength factor (materials/strength_scatter.hpp): a Weibull draw for its
+// yarn segment, whose length is the mean rest length of its chain bars. The gauge length defaults
+// to the full-resolution chain bar: the generated mean divided by the yarn scale, so a coarse
+// yarn's longer segments are weaker by weakest-link statistics, not by a different mean.
+void Simulation::scatter_strength(std::uint64_t seed, int yarn_scale) {
+  auto& p = particles;
+  std::vector<double> length(p.size(), 0.0);
+  std::vector<int> count(p.size(), 0);
+  double sum = 0;
+  std::size_t bars = 0;
+  for (std::size_t b = 0; b < bonds.bars(); ++b) {
+    if (!bonds.along_chain[b]) continue;
+    for (const std::int32_t i : {bonds.bi[b], bonds.bj[b]}) {
+      length[static_cast<std::size_t>(i)] += bonds.l0[b];
+      ++count[static_cast<std::size_t>(i)];
+    }
+    sum += bonds.l0[b];
+    ++bars;
+  }
+  WeibullStrength& w = params.strength;
+  if (!(w.gauge_length_cm > 0)) w.gauge_length_cm = bars ? sum / static_cast<double>(bars) / yarn_scale : 1.0;
+  const std::uint8_t fabric = static_cast<std::uint8_t>(ParticleKind::fabric);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.kind[i] != fabric || count[i] == 0) continue;
+    p.strength[i] = w.factor(uniform_variate(seed, i), length[i] / count[i]);
+  }
 }
 
 void Simulation::initialize() {
@@ -443,6 +475,7 @@ void Simulation::update_damage() {
   const double* __restrict melt = melt_temperature_.data();
   double* __restrict eps_prev = p.avg_strain_prev.data();
   double* __restrict eps_f = p.failure_strain.data();
+  const double* __restrict strength = p.strength.data();  // scatter factor: eq 4.55 scaled per particle
   double* __restrict dmg = p.damage.data();
   double* __restrict increment = scratch.damage_increment.data();
   std::uint8_t* __restrict failing = p.failing.data();
@@ -462,7 +495,8 @@ void Simulation::update_damage() {
       eps_f[i] = is_fabric ? ef : eps_f[i];
       // eq 4.41, or the melt/char temperature (melt: +inf where melt failure is off)
       // (bitwise, not short-circuit, operators: no branch)
-      const bool fails = (failing[i] != 0) | (is_fabric & ((eps > ef) | (temperature[i] >= melt[material[i]])));
+      const bool fails =
+          (failing[i] != 0) | (is_fabric & ((eps > ef * strength[i]) | (temperature[i] >= melt[material[i]])));
       failing[i] = fails ? 1 : 0;
       const bool grows = is_fabric & fails & (dmg[i] < 1.0);
       const double d = damage.advance(dmg[i]);  // eq 4.43

@@ -12,9 +12,11 @@
 #include "geometry/woven_geometry.hpp"
 #include "interactions/bond_table.hpp"
 #include "interactions/forces.hpp"
+#include "materials/strength_scatter.hpp"
 #include "interactions/neighbor_list.hpp"
 #include "io/scenario.hpp"
 #include "materials/failure.hpp"
+#include "materials/strength_scatter.hpp"
 #include "materials/material.hpp"
 #include "materials/rotational_penalty.hpp"
 #include "solver/energy_ledger.hpp"
@@ -40,6 +42,7 @@ struct SimulationParams {
   double skin = 0.004;
   double skin_speed_steps = 16;  // NeighborList::horizon = this many steps of dt
   double max_dt_growth = 1.05;
+  WeibullStrength strength;  // strength scatter; gauge_length_cm > 0 where it is on, 0 where off
 };
 
 // Everything besides the particle, bar and body arrays that a step depends on (checkpoints save it).
@@ -151,6 +154,7 @@ class Simulation {
   void deposit_heat(PhaseClock* clock = nullptr);
   void rebuild_neighbors();  // build the list (paths from the current velocities, half-skins from the accelerations, the horizon from dt) and size the slot scratch
   void sort_particles_spatially();
+  void scatter_strength(std::uint64_t seed, int yarn_scale);
   void update_damage();
   // The second half kick, v(n+1) and L(n+1) (with rigid bodies and their particles, and the
   // matching angular velocities in scratch.w* for the friction heat); returns the largest

@@ -3,6 +3,9 @@
 #include "analysis/ballistic_limit.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <functional>
+#include <vector>
 #include <limits>
 #include <stdexcept>
 
@@ -175,4 +178,60 @@ TEST(BallisticLimit, RejectsInconsistentOptions) {
   o = {};
   o.max_runs = 1;
   EXPECT_THROW(wa::find_ballistic_limit(step, o), wa::InputError);
+}
+
+// Replicas: a model whose outcome at a speed is a chance, P(perforation | v) = logistic((v - 300)
+// / 8), drawn per (speed, replica) by a hash. The search brackets on the majority of each speed's
+// replicas; every replica is a shot of the outcome fit, which then overlaps, so V10 < V50 < V90
+// with both sides of each interval closed, and the true V50 (300) and V10/V90 (300 -/+ 8 ln 9)
+// inside their intervals.
+TEST(BallisticLimit, ReplicasGiveAProbabilityCurveWithClosedIntervals) {
+  constexpr double mu = 300, s = 8;
+  const auto draw = [](double v, int k) {
+    std::uint64_t z = static_cast<std::uint64_t>(v * 1000) * 0x9e3779b97f4a7c15ull + static_cast<std::uint64_t>(k + 1) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return (static_cast<double>((z ^ (z >> 31)) >> 11) + 0.5) * 0x1.0p-53;
+  };
+  wa::BallisticLimitOptions o;
+  o.low = 250;
+  o.high = 350;
+  o.resolution_m_s = 4;
+  o.replicas = 40;
+  int calls = 0;
+  const std::function<std::vector<double>(double)> model = [&](double v) {
+    ++calls;
+    std::vector<double> vr;
+    for (int k = 0; k < o.replicas; ++k) {
+      const double p = 1 / (1 + std::exp(-(v - mu) / s));
+      vr.push_back(draw(v, k) < p ? 0.5 * v : 0.0);
+    }
+    return vr;
+  };
+  const wa::BallisticLimitResult r = wa::find_ballistic_limit(model, o);
+  ASSERT_TRUE(r.bracketed) << r.status;
+  EXPECT_EQ(static_cast<int>(r.speeds.size()), calls);
+  EXPECT_EQ(r.runs.size(), r.speeds.size() * 40);
+  for (const auto& sp : r.speeds) {
+    EXPECT_EQ(sp.decided, 40);
+    EXPECT_DOUBLE_EQ(sp.probability, sp.perforations / 40.0);
+    EXPECT_EQ(sp.perforated, 2 * sp.perforations >= 40);
+  }
+  ASSERT_TRUE(r.outcome_fit.has_value());
+  const auto& f = *r.outcome_fit;
+  EXPECT_FALSE(f.separated);
+  ASSERT_EQ(f.speeds.size(), 3u);
+  const double truth[3] = {mu - s * std::log(9.0), mu, mu + s * std::log(9.0)};
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(std::isfinite(f.speeds[k].low) && std::isfinite(f.speeds[k].high)) << k;
+    EXPECT_LE(f.speeds[k].low, truth[k]) << k;
+    EXPECT_GE(f.speeds[k].high, truth[k]) << k;
+  }
+  EXPECT_LT(f.speeds[0].v_m_s, f.speeds[1].v_m_s);
+  EXPECT_LT(f.speeds[1].v_m_s, f.speeds[2].v_m_s);
+  EXPECT_NEAR(f.scale_m_s, s, 0.5 * s);
+  // a single-run model with replicas is an error, as is 0 replicas
+  EXPECT_THROW(wa::find_ballistic_limit(step, o), wa::InputError);
+  o.replicas = 0;
+  EXPECT_THROW(wa::find_ballistic_limit(model, o), wa::InputError);
 }

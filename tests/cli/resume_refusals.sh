@@ -12,7 +12,7 @@ check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; else echo "ok: $1"; fi; 
 checkpointed_patch refusals 2 1 > "$tmp/s.toml"
 "$weft" run "$tmp/s.toml" --out "$tmp/run" --quiet >/dev/null || { echo "FAIL: the checkpointed run"; exit 1; }
 [ -f "$tmp/run/checkpoint.bin" ] && [ -f "$tmp/run/scenario.resolved.toml" ] || { echo "FAIL: no checkpoint or record"; exit 1; }
-check "the checkpoint is of format 5" "head -c 8 $tmp/run/checkpoint.bin | grep -q WEFTCKP5"
+check "the checkpoint is of format 6" "head -c 8 $tmp/run/checkpoint.bin | grep -q WEFTCKP6"
 
 # one flipped bit in the middle of the payload
 cp -r "$tmp/run" "$tmp/flip"
