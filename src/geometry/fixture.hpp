@@ -21,6 +21,7 @@ struct Fixture {
   double span = 10.16;     // cm, free span along x between the fixed edges (straight strips)
   double diameter = 10.16; // cm, aperture (clamped_circle, strip_across_circle)
   double clamp = 0.1;      // cm, width of the modelled clamped band
+  bool clamp_slips = false;  // the band held by friction (free particles, gripped by the solver), not fixed
 
   bool circular() const { return kind == "clamped_circle" || kind == "strip_across_circle"; }
   // Whether the lattice covers the bounding rectangle along x (y) and is trimmed to the modelled

@@ -65,7 +65,7 @@ WeaveStats generate_weave(const WovenGeometry& g, const Fixture& fixture, int la
       pi.mass = g.particle_mass;
       pi.material = material_index;
       pi.kind = ParticleKind::fabric;
-      pi.fixed = fixture.clamped(x, y);
+      pi.fixed = fixture.clamped(x, y) && !fixture.clamp_slips;
       pi.layer = layer;
       pi.yarn = yarn_id;
       const std::int32_t id = static_cast<std::int32_t>(p.add(pi));

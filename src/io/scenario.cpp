@@ -283,7 +283,13 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
     r.get("span_cm", s.target.span_cm, 0.0, 100.0, true);
     r.get("diameter_cm", s.target.diameter_cm, 0.0, 100.0, true);
     r.get("clamp_width_cm", s.target.clamp_width_cm, 0.0, 10.0, true);
+    r.choice("clamp", s.target.clamp, {"fixed", "friction"});
+    r.get("clamp_pressure_mpa", s.target.clamp_pressure_mpa, 0.0, 1e4);
+    r.get("clamp_friction_coefficient", s.target.clamp_friction_coefficient, 0.0, 5.0);
     r.finish();
+    if (s.target.clamp == "friction" && !(s.target.clamp_pressure_mpa > 0))
+      throw InputError(fmt::format("{}: target.clamp = \"friction\" needs target.clamp_pressure_mpa > 0 (the plates' "
+                                   "pressure on the fabric)", source));
     if (s.target.fixture != "clamped_circle" && !(s.target.width_cm > 0))
       throw InputError(fmt::format("{}: target.width_cm must be > 0", source));
     if (s.target.fixture == "strip_across_circle" && !(s.target.width_cm < s.target.diameter_cm))
@@ -478,7 +484,9 @@ std::string Scenario::resolved_toml() const {
                                  {"fiber_density_g_cm3", fabric.spec.fiber_density_g_cm3},
                                  {"mass_model", fabric.spec.mass_model}});
   t.insert("target", toml::table{{"fixture", target.fixture}, {"width_cm", target.width_cm}, {"span_cm", target.span_cm},
-                                 {"diameter_cm", target.diameter_cm}, {"clamp_width_cm", target.clamp_width_cm}});
+                                 {"diameter_cm", target.diameter_cm}, {"clamp_width_cm", target.clamp_width_cm},
+                                 {"clamp", target.clamp}, {"clamp_pressure_mpa", target.clamp_pressure_mpa},
+                                 {"clamp_friction_coefficient", target.clamp_friction_coefficient}});
   t.insert("projectile", toml::table{{"preset", projectile.preset}, {"shape", projectile.shape},
                                      {"material", projectile.material}, {"mass_g", projectile.mass_g},
                                      {"diameter_cm", projectile.diameter_cm}, {"length_cm", projectile.length_cm},

@@ -39,6 +39,12 @@ struct Scenario {
     double span_cm = 10.16;        // free span between the fixed edges (straight strips)
     double diameter_cm = 10.16;    // circular aperture (clamped_circle, strip_across_circle)
     double clamp_width_cm = 0.1;   // width of the modelled clamped band beyond the free span
+    // How the clamp holds its band (docs/physics.md "Clamp"): "fixed" (the particles do not move,
+    // the reference's choice) or "friction" (pressed between plates at clamp_pressure_mpa and held
+    // in the plane by friction with clamp_friction_coefficient, so the fabric can slip).
+    std::string clamp = "fixed";
+    double clamp_pressure_mpa = 0;            // p_c, required (> 0) with clamp = "friction"
+    double clamp_friction_coefficient = 0.23; // mu_c, Kevlar on the plates
   } target;
 
   struct Projectile {

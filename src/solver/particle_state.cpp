@@ -24,6 +24,7 @@ std::size_t ParticleState::add(const ParticleInit& p) {
   const std::size_t i = x.size();
   x.push_back(p.position.x); y.push_back(p.position.y); z.push_back(p.position.z);
   x0.push_back(p.position.x); y0.push_back(p.position.y); z0.push_back(p.position.z);
+  grip_x.push_back(p.position.x); grip_y.push_back(p.position.y);
   vx.push_back(p.velocity.x); vy.push_back(p.velocity.y); vz.push_back(p.velocity.z);
   fx.push_back(0); fy.push_back(0); fz.push_back(0);
   const Quat q = p.orientation.normalized();

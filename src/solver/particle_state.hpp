@@ -29,6 +29,7 @@ struct ParticleState {
   // kinematics
   std::vector<double> x, y, z, vx, vy, vz, fx, fy, fz;
   std::vector<double> x0, y0, z0;              // initial positions
+  std::vector<double> grip_x, grip_y;          // in-plane anchor of a friction clamp's grip (ClampGrip)
   std::vector<double> qw, qx, qy, qz;          // orientation, unit quaternion (eq 4.21-4.24)
   std::vector<double> lx, ly, lz;              // angular momentum, body frame
   std::vector<double> tx, ty, tz;              // torque, world frame
@@ -69,7 +70,7 @@ struct ParticleState {
   // permutation and checkpoints; a new field must be added here.
   template <class F>
   void for_each_field(F&& f) {
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &fx, &fy, &fz, &x0, &y0, &z0, &qw, &qx, &qy, &qz, &lx, &ly,
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &fx, &fy, &fz, &x0, &y0, &z0, &grip_x, &grip_y, &qw, &qx, &qy, &qz, &lx, &ly,
                     &lz, &tx, &ty, &tz, &ax, &ay, &az, &inv_ix, &inv_iy, &inv_iz, &mass, &inv_mass, &vol_free,
                     &vol_ref, &vol, &internal_energy, &pressure, &temperature, &heat, &vol_prev, &stiffness,
                     &rot_stiffness, &damage, &failure_strain, &strength, &avg_strain, &avg_strain_prev})

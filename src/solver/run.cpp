@@ -309,6 +309,11 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
                s.physics.model, fm.name, s.fabric.yarn_scale, s.fabric.yarn_scale == 1 ? " (reference geometry)" : " (coarse: lengths x k)",
                g.areal_density, g.solid_volume, s.physics.friction_law, sim.params.contact.friction.coulomb_coefficient,
                fm.friction_stress * units::mbar_to_mpa, s.physics.friction_stick_mass);
+    if (sim.gripped_particles() > 0)
+      fmt::print(stderr, "weft: friction clamp | {} particles held by springs of {:.4e} Mbar cm, in-plane capacity "
+                 "{:.4e} Mbar cm2 each (2 mu_c p_c A: mu_c {:.3g}, p_c {:.4g} MPa)\n",
+                 sim.gripped_particles(), sim.params.grip.stiffness, sim.params.grip.capacity,
+                 s.target.clamp_friction_coefficient, s.target.clamp_pressure_mpa);
     if (sim.params.strength.gauge_length_cm > 0) {
       double lo = 1e300, hi = 0, sum = 0;
       std::size_t n = 0;

@@ -154,6 +154,7 @@ Simulation::Simulation(const Scenario& s) {
   fx.span = s.target.span_cm;
   fx.diameter = s.target.diameter_cm;
   fx.clamp = s.target.clamp_width_cm;
+  fx.clamp_slips = s.target.clamp == "friction";
   weave = generate_weave(geometry, fx, s.fabric.layers, s.fabric.pair_bars, fabric, 0, particles, bonds);
   const ProjectileSpec ps = projectile_spec_of(s);
   bodies.push_back(build_projectile(ps, 1, 0, weave.top_z, s.projectile.standoff_cm, particles));
@@ -180,8 +181,47 @@ Simulation::Simulation(const Scenario& s) {
     params.strength = {s.physics.strength_weibull_modulus, s.physics.strength_gauge_length_cm};
     scatter_strength(static_cast<std::uint64_t>(s.physics.strength_seed), s.fabric.yarn_scale);
   }
+  const bool friction_clamp = fx.clamp_slips;
+  if (friction_clamp) {
+    // The band's particles move, held by the plates' friction (materials/clamp_grip.hpp): the
+    // springs as stiff as a flat chain bar (E V0 / l0^2), so they barely shorten the time step;
+    // the capacity mu_c p_c A on both faces, A the fabric area per particle of one layer.
+    const double E = materials[0].youngs_modulus;
+    params.grip.stiffness = E * geometry.solid_volume / (geometry.flat_bar_length * geometry.flat_bar_length);
+    params.grip.capacity = 2.0 * s.target.clamp_friction_coefficient * s.target.clamp_pressure_mpa *
+                           units::mpa_to_mbar / geometry.particles_per_cm2;
+  }
   sort_particles_spatially();
+  if (friction_clamp) {
+    for (std::size_t i = 0; i < particles.size(); ++i)
+      if (particles.kind[i] == static_cast<std::uint8_t>(ParticleKind::fabric) &&
+          fx.clamped(particles.x0[i], particles.y0[i]))
+        gripped_.push_back(static_cast<std::int32_t>(i));
+  }
   initialize();
+}
+
+// The friction clamp's springs on its particles, after every other force (their stiffness joins
+// the time step's): the slide of an anchor releases spring energy as heat (ClampGrip).
+void Simulation::apply_clamp_grip() {
+  auto& p = particles;
+  const ClampGrip grip = params.grip;
+  double heat = 0;
+  for (const std::int32_t k : gripped_) {
+    const std::size_t i = static_cast<std::size_t>(k);
+    const ClampGrip::Result r = grip.apply(p.x[i], p.y[i], p.z[i], p.grip_x[i], p.grip_y[i], p.z0[i]);
+    p.fx[i] += r.fx; p.fy[i] += r.fy; p.fz[i] += r.fz;
+    p.stiffness[i] += grip.stiffness;
+    p.grip_x[i] = r.ax; p.grip_y[i] = r.ay;
+    if (r.heat > 0) {
+      scratch.eos_current[i] = 0;
+      p.internal_energy[i] += r.heat;
+      p.heat[i] += r.heat;
+      p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * materials[p.material[i]].specific_heat);
+      heat += r.heat;
+    }
+  }
+  c_.dissipated_friction += heat;
 }
 
 // Orders the free particles (those before the first rigid body) along a Morton curve of cells
@@ -366,6 +406,7 @@ void Simulation::compute_forces(PhaseClock* clock) {
   compute_bar_forces(p, bonds, params.penalty, scratch);  // assigns forces, torques, stiffness
   if (clock) clock->lap(PhaseTimes::bars);
   compute_contact_forces(p, neighbors, params.contact, materials, c_.dt, scratch);
+  if (!gripped_.empty()) apply_clamp_grip();
   if (clock) clock->lap(PhaseTimes::contacts);
   // Rigid bodies: sum their particles' forces and torques.
   c_.projectile_contacts = 0;
@@ -971,7 +1012,12 @@ EnergyLedger Simulation::energy() const {
   const std::size_t n = p.size();
   double ke = 0, kr = 0, U = 0, Q = 0;
   const BarEnergies bars = bar_energies(p, bonds, params.penalty);
-  const double eb = bars.strain, er = bars.rotational;
+  double eb = bars.strain;
+  const double er = bars.rotational;
+  for (const std::int32_t k : gripped_) {  // the friction clamp's springs count as strain
+    const std::size_t i = static_cast<std::size_t>(k);
+    eb += params.grip.energy(p.x[i], p.y[i], p.z[i], p.grip_x[i], p.grip_y[i], p.z0[i]);
+  }
 #pragma omp parallel for schedule(static) reduction(+ : ke, kr, U, Q)
   for (std::size_t i = 0; i < n; ++i) {
     U += p.internal_energy[i];

@@ -12,10 +12,12 @@
 #include "geometry/woven_geometry.hpp"
 #include "interactions/bond_table.hpp"
 #include "interactions/forces.hpp"
+#include "materials/clamp_grip.hpp"
 #include "materials/strength_scatter.hpp"
 #include "interactions/neighbor_list.hpp"
 #include "io/scenario.hpp"
 #include "materials/failure.hpp"
+#include "materials/clamp_grip.hpp"
 #include "materials/strength_scatter.hpp"
 #include "materials/material.hpp"
 #include "materials/rotational_penalty.hpp"
@@ -43,6 +45,7 @@ struct SimulationParams {
   double skin_speed_steps = 16;  // NeighborList::horizon = this many steps of dt
   double max_dt_growth = 1.05;
   WeibullStrength strength;  // strength scatter; gauge_length_cm > 0 where it is on, 0 where off
+  ClampGrip grip;            // friction clamp (target.clamp = "friction"); capacity 0 where fixed
 };
 
 // Everything besides the particle, bar and body arrays that a step depends on (checkpoints save it).
@@ -96,6 +99,9 @@ class Simulation {
   ForceScratch scratch;
   WovenGeometry geometry;
   WeaveStats weave;
+
+  // The friction clamp's particles (0 with a fixed clamp).
+  std::size_t gripped_particles() const { return gripped_.size(); }
 
   // Measure reference lengths/volumes on the current configuration, compute the initial forces
   // and the first stable time step.
@@ -155,6 +161,7 @@ class Simulation {
   void rebuild_neighbors();  // build the list (paths from the current velocities, half-skins from the accelerations, the horizon from dt) and size the slot scratch
   void sort_particles_spatially();
   void scatter_strength(std::uint64_t seed, int yarn_scale);
+  void apply_clamp_grip();
   void update_damage();
   // The second half kick, v(n+1) and L(n+1) (with rigid bodies and their particles, and the
   // matching angular velocities in scratch.w* for the friction heat); returns the largest
@@ -185,6 +192,7 @@ class Simulation {
   SimulationCounters c_;
   PhaseTimes times_;
   std::vector<std::uint8_t> mobile_;
+  std::vector<std::int32_t> gripped_;  // the friction clamp's particles (target.clamp = "friction")
   // One past the last particle that moves on its own, and past the last fabric particle: the
   // integrator's loops stop at the first, the damage loop at the second (the rigid bodies'
   // particles come last, and a body carries its particles: a third of the benchmark patch's).
