@@ -103,7 +103,163 @@ inline std::size_t within_cut(const Columns& c, const Searcher& s, std::int32_t 
 #endif
   return cnt;
 }
+
+// Where a row of up to `total` entries goes in buf, past its `used` entries: the buffer grows with
+// headroom and keeps kRoom entries past the row for within_cut's whole-vector stores (buffers are
+// kept between builds, so once grown nothing is allocated).
+inline std::int32_t* room_for(std::vector<std::int32_t>& buf, std::size_t used, std::size_t total) {
+  if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);
+  return buf.data() + used;
+}
 }  // namespace
+
+// What the phases of one build share: its inputs, the values each phase settles for the next, and
+// the per-particle and per-row helpers of the search, which only read the list's arrays.
+struct NeighborList::Build {
+  const NeighborList& nl;
+  const ParticleState& p;
+  const BondTable& bonds;
+  const std::vector<double>& reach;
+  std::size_t n = 0;
+  double T = 0, half = 0;  // the horizon (us) and half of it
+  // predict_paths: the extent in x-y of the mid-horizon positions, the widest conservative radius
+  // (+ kSlack), and the rows scanned, [0, nscan) (the rest, a rigid body's, are assembled)
+  double lx = 0, ly = 0, hx = 0, hy = 0, rmax = 0;
+  bool assembled = false;
+  std::size_t nscan = 0;
+  double rcut = 0;  // choose_wide: a particle is wide when rc_of is above it
+  // bin_columns: the grid of columns (cells of csx by csy, ncx by ncy of them)
+  int ncx = 1, ncy = 1;
+  double csx = 0, csy = 0;
+  std::size_t ncell = 0;
+  Columns columns{};  // pack_columns: what the cut-off test reads
+
+  // A particle's conservative radius (rcb_) with room for the single-precision cut-off test.
+  double rc_of(std::size_t i) const { return static_cast<double>(nl.rcb_[i]) + kSlack; }
+  // The search radius in the cut-off test, in single precision: the one value both rows of a pair
+  // use for each particle, so j lists i exactly when i lists j.
+  float search_radius(std::size_t i) const { return static_cast<float>(reach[i] + nl.hb_[i] + kSlack); }
+  int cx_of(double v) const { return std::clamp(static_cast<int>((v - lx) / csx), 0, ncx - 1); }
+  int cy_of(double v) const { return std::clamp(static_cast<int>((v - ly) / csy), 0, ncy - 1); }
+
+  // The particle whose row is scanned, with the flags that exclude a pair with it (skip). The
+  // single-precision copies: the cut-off test is symmetric to the bit, so j lists i exactly when
+  // i lists j, which the mirror slots need.
+  Searcher searcher(std::size_t i, std::int32_t skip) const {
+    const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
+    Searcher who{nl.xb_[i], nl.yb_[i], nl.zb_[i], search_radius(i), nl.vxb_[i], nl.vyb_[i], nl.vzb_[i],
+                 static_cast<std::int32_t>(i), skip, p.body[i], {}};
+    for (int k = 0; k < Searcher::kHeld; ++k) who.partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
+    return who;
+  }
+  // The exclusions past those the searcher's registers hold (not seen in a weave: more than kHeld
+  // bonded partners), from the row's `kept` entries at out. Returns the new count.
+  std::size_t drop_bonded(std::size_t i, std::int32_t* out, std::size_t kept) const {
+    if (bonds.offset[i + 1] - bonds.offset[i] <= Searcher::kHeld) return kept;
+    std::size_t still = 0;
+    for (std::size_t q = 0; q < kept; ++q) {
+      out[still] = out[q];
+      still += bonds.bonded(static_cast<std::int32_t>(i), out[q]) ? 0 : 1;
+    }
+    return still;
+  }
+  // The candidate runs of columns [xa, xb] x [ya, yb] within [zlo, zhi], each handed to
+  // take(first place, past the last). A few layers: a row's columns are adjacent in the packed
+  // arrays and are taken whole, as one run (the distance filter is cheaper per candidate than the
+  // z window's binary searches); a thick stack gets its z window per column.
+  template <class Take>
+  void for_each_run(int xa, int xb, int ya, int yb, double zlo, double zhi, Take&& take) const {
+    const float* sz = nl.sz_.data();
+    const std::int32_t* cell_start = nl.cell_start_.data();
+    for (int y = ya; y <= yb; ++y) {
+      const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
+      if (cell_start[row0 + xb + 1] - cell_start[row0 + xa] <= kWholeRun) {
+        take(cell_start[row0 + xa], cell_start[row0 + xb + 1]);
+        continue;
+      }
+      for (int x = xa; x <= xb; ++x) {
+        const float* b = sz + cell_start[row0 + x];
+        const float* e = sz + cell_start[row0 + x + 1];
+        const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
+        const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
+        take(static_cast<std::int32_t>(lo_it - sz), static_cast<std::int32_t>(hi_it - sz));
+      }
+    }
+  }
+
+  // Wide particle i's row into buf past its `used` entries: a window of columns wide enough for
+  // any partner (rc_of(i) + rmax), every particle a candidate. Returns its length.
+  std::size_t scan_wide_row(std::size_t i, std::vector<std::int32_t>& buf, std::size_t used) const {
+    const double window = rc_of(i) + rmax, zi = nl.zb_[i];
+    const int cx = cx_of(nl.xb_[i]), cy = cy_of(nl.yb_[i]);
+    const int kx = static_cast<int>(std::min(std::ceil(window / csx), static_cast<double>(ncx)));
+    const int ky = static_cast<int>(std::min(std::ceil(window / csy), static_cast<double>(ncy)));
+    const int xa = std::max(cx - kx, 0), xb = std::min(cx + kx, ncx - 1);
+    const int ya = std::max(cy - ky, 0), yb = std::min(cy + ky, ncy - 1);
+    // (once to count, once to scan)
+    std::size_t total = 0;
+    for_each_run(xa, xb, ya, yb, zi - window, zi + window,
+                 [&](std::int32_t k0, std::int32_t k1) { total += static_cast<std::size_t>(k1 - k0); });
+    std::int32_t* out = room_for(buf, used, total);
+    const Searcher who = searcher(i, p.fixed[i] != 0 ? kFixedFlag : 0);
+    std::size_t kept = 0;
+    for_each_run(xa, xb, ya, yb, zi - window, zi + window,
+                 [&](std::int32_t k0, std::int32_t k1) { kept = within_cut(columns, who, k0, k1, out, kept); });
+    kept = drop_bonded(i, out, kept);
+    std::sort(out, out + kept);
+    return kept;
+  }
+  // The w-th wide particle's row, scanned apart (scan_wide_row), copied into buf past its `used`
+  // entries. Returns its length.
+  std::size_t copy_wide_row(std::size_t w, std::vector<std::int32_t>& buf, std::size_t used) const {
+    const std::size_t kept = static_cast<std::size_t>(nl.wide_len_[w]);
+    std::int32_t* out = room_for(buf, used, kept);
+    const std::int32_t* from = nl.wide_buf_[nl.wide_thread_[w]].data() + nl.wide_start_[w];
+    std::copy(from, from + kept, out);
+    return kept;
+  }
+  // Row i of a particle that is not wide into buf past its `used` entries: the candidates of the
+  // 3 x 3 columns around it (its partners there are not wide: within rc_of(i) + rcut), and its
+  // pairs with wide particles, from their rows (wide_pairs_ from pcur on, which it moves past
+  // them). Returns its length.
+  std::size_t scan_row(std::size_t i, std::size_t& pcur, std::vector<std::int32_t>& buf, std::size_t used) const {
+    const auto& wide_pairs = nl.wide_pairs_;
+    const int cx = cx_of(nl.xb_[i]), cy = cy_of(nl.yb_[i]);
+    const double ri = rc_of(i), zi = nl.zb_[i];
+    const double zlo = zi - (ri + rcut), zhi = zi + (ri + rcut);
+    std::size_t pfirst = pcur;
+    while (pfirst < wide_pairs.size() && static_cast<std::size_t>(wide_pairs[pfirst].first) < i) ++pfirst;
+    std::size_t pend = pfirst;
+    while (pend < wide_pairs.size() && static_cast<std::size_t>(wide_pairs[pend].first) == i) ++pend;
+    pcur = pend;
+    // candidate ranges of the 3 x 3 columns around i, within the z window
+    std::int32_t k0[9], k1[9];
+    int ncol = 0;
+    std::size_t total = 0;
+    for_each_run(std::max(cx - 1, 0), std::min(cx + 1, ncx - 1), std::max(cy - 1, 0), std::min(cy + 1, ncy - 1), zlo, zhi,
+                 [&](std::int32_t a, std::int32_t b) {
+                   if (b == a) return;
+                   k0[ncol] = a;
+                   k1[ncol] = b;
+                   total += static_cast<std::size_t>(b - a);
+                   ++ncol;
+                 });
+    total += pend - pfirst;
+    std::int32_t* out = room_for(buf, used, total);
+    // The exclusions (itself, two fixed particles, a wide particle, two of one rigid body, a
+    // bonded pair) in the cut-off test: a particle's bonded partners (two to four along a yarn)
+    // are held in registers, and any beyond those are tested after.
+    const Searcher who = searcher(i, (p.fixed[i] != 0 ? kFixedFlag : 0) | kWideFlag);
+    std::size_t kept = 0;
+    for (int q = 0; q < ncol; ++q) kept = within_cut(columns, who, k0[q], k1[q], out, kept);
+    for (std::size_t q = pfirst; q < pend; ++q) out[kept++] = wide_pairs[q].second;
+    kept = drop_bonded(i, out, kept);
+    // Sorted rows: the pair order, and hence every floating-point sum, is independent of the cell
+    // traversal order.
+    std::sort(out, out + kept);
+    return kept;
+  }
+};
 
 std::size_t NeighborList::pairs() const {
   return list_.size();
@@ -167,34 +323,46 @@ bool NeighborList::needs_rebuild(const ParticleState& p, double now) const {
   return flag != 0;
 }
 
+// A build, phase by phase: the predicted paths, the wide particles, the columns, the wide
+// particles' rows, every other row, and the mirror slots. Each phase reads what the ones before
+// it settled (Build).
 void NeighborList::build(const ParticleState& p, const BondTable& bonds, const std::vector<double>& reach, double now) {
-  const std::size_t n = p.size();
   ++builds_;
   built_at_ = now;
   horizon_ = horizon;
-  const double T = horizon, half = 0.5 * horizon;
+  Build b{*this, p, bonds, reach};
+  b.n = p.size();
+  b.T = horizon;
+  b.half = 0.5 * horizon;
+  predict_paths(b);
+  choose_wide(b);
+  bin_columns(b);
+  pack_columns(b);
+  scan_wide_rows(b);
+  scan_rows(b);
+  link_mirrors(b);
+}
+
+// Each particle's predicted path (where it is at mid-horizon at its velocity now, and that
+// velocity), its half-skin h_i and its conservative radius; and, over all of them, their extent in
+// x-y, the widest radius, and whether the rigid body's rows can be assembled.
+void NeighborList::predict_paths(Build& b) {
+  const ParticleState& p = b.p;
+  const std::vector<double>& reach = b.reach;
+  const std::size_t n = b.n;
+  const double T = b.T, half = b.half;
   xb_.resize(n); yb_.resize(n); zb_.resize(n); hb_.resize(n);
   vxb_.resize(n); vyb_.resize(n); vzb_.resize(n); rcb_.resize(n);
   double lx = std::numeric_limits<double>::max(), ly = lx, hx = -lx, hy = -lx, rmax = 0;
   const double h0 = 0.5 * skin;
-  // The conservative radius of particle i, for the windows of the search and the cells, once its
-  // half-skin and velocity copy are set: its search radius (search_radius below) plus its own
-  // travel over half the horizon, |v|_1 from the single-precision copy the cut-off test sees.
-  // R_i + R_j bounds the pair's cut-off from above (|v_j - v_i|_1 <= |v_i|_1 + |v_j|_1).
-  auto conservative_radius = [&](std::size_t i) {
-    const double speed_l1 = std::abs(static_cast<double>(vxb_[i])) + std::abs(static_cast<double>(vyb_[i])) +
-                            std::abs(static_cast<double>(vzb_[i]));
-    return static_cast<float>(reach[i] + hb_[i] + half * speed_l1 * (1.0 + 1e-6) + 2.0 * kSlack);
-  };
   // the first particle in a rigid body, the last one not, and the highest body
   std::int64_t first_in_body = static_cast<std::int64_t>(n), last_free = -1, top_body = -1;
 #pragma omp parallel for schedule(static) reduction(min : lx, ly, first_in_body) reduction(max : hx, hy, rmax, last_free, top_body)
   for (std::size_t i = 0; i < n; ++i) {
-    const std::int64_t b = p.body[i];
-    first_in_body = std::min(first_in_body, b >= 0 ? static_cast<std::int64_t>(i) : static_cast<std::int64_t>(n));
-    last_free = std::max(last_free, b < 0 ? static_cast<std::int64_t>(i) : std::int64_t{-1});
-    top_body = std::max(top_body, b);
-    // Its predicted path: where it is at mid-horizon at its velocity now, and that velocity.
+    const std::int64_t bi = p.body[i];
+    first_in_body = std::min(first_in_body, bi >= 0 ? static_cast<std::int64_t>(i) : static_cast<std::int64_t>(n));
+    last_free = std::max(last_free, bi < 0 ? static_cast<std::int64_t>(i) : std::int64_t{-1});
+    top_body = std::max(top_body, bi);
     xb_[i] = static_cast<float>(p.x[i] + half * p.vx[i]);
     yb_[i] = static_cast<float>(p.y[i] + half * p.vy[i]);
     zb_[i] = static_cast<float>(p.z[i] + half * p.vz[i]);
@@ -210,203 +378,170 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
     const double accel = std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]) * p.inv_mass[i];
     const double h = std::max(h0, std::min(0.5 * accel * T * T, 10.0 * h0));
     hb_[i] = static_cast<float>(h);
-    // the widest conservative radius of any particle, with room for the single-precision
-    // cut-off below (the row scan's own window radius, ri)
-    rcb_[i] = conservative_radius(i);
+    // Its conservative radius, for the windows of the search and the cells: its search radius
+    // (Build::search_radius) plus its own travel over half the horizon, |v|_1 from the
+    // single-precision copy the cut-off test sees. R_i + R_j bounds the pair's cut-off from
+    // above (|v_j - v_i|_1 <= |v_i|_1 + |v_j|_1).
+    const double speed_l1 = std::abs(static_cast<double>(vxb_[i])) + std::abs(static_cast<double>(vyb_[i])) +
+                            std::abs(static_cast<double>(vzb_[i]));
+    rcb_[i] = static_cast<float>(reach[i] + hb_[i] + half * speed_l1 * (1.0 + 1e-6) + 2.0 * kSlack);
+    // the widest, with room for the single-precision cut-off (the row scan's window radius, rc_of)
     rmax = std::max(rmax, static_cast<double>(rcb_[i]) + kSlack);
   }
   if (n == 0) { lx = ly = hx = hy = 0; }
+  b.lx = lx; b.ly = ly; b.hx = hx; b.hy = hy; b.rmax = rmax;
   // Rows [0, nscan) are scanned. With one rigid body whose particles come last, a body particle's
   // partners are all below it (its own body's pairs are excluded) and every one of them lists it:
   // its row is those particles, in order, and is assembled from their rows below (the cut-off
   // test and the exclusions are symmetric to the bit, so it is the row a scan would give).
-  const bool assembled = assemble_body_rows && top_body == 0 && last_free < first_in_body && first_in_body < static_cast<std::int64_t>(n);
-  const std::size_t nscan = assembled ? static_cast<std::size_t>(first_in_body) : n;
-  // The search radius in the cut-off test, in single precision: the one value both rows of a pair
-  // use for each particle, so j lists i exactly when i lists j.
-  auto search_radius = [&](std::size_t i) { return static_cast<float>(reach[i] + hb_[i] + kSlack); };
-  // Columns: a 2-D grid in x-y (the fabric's plane), each column's particles sorted by z, so a
-  // thin sheet and a tall projectile both cost a few candidates per particle, and the grid has
-  // about as many cells as the sheet has particles per layer.
-  // The particles scanned apart (scan_wide_apart): those whose conservative radius (+ kSlack,
-  // rc_of) is above rcut, at most 1 / wide_share of them, found from a histogram of the radii.
-  // Every other particle has rc_of <= rcut, so a pair of them within the cut-off (at most
-  // rc_of(i) + rc_of(j) apart) lies in adjacent columns of cells 2 rcut wide. A rigid body's
-  // particles whose rows are assembled are never wide.
-  auto rc_of = [&](std::size_t i) { return static_cast<double>(rcb_[i]) + kSlack; };
-  double rcut = rmax;
+  b.assembled = assemble_body_rows && top_body == 0 && last_free < first_in_body && first_in_body < static_cast<std::int64_t>(n);
+  b.nscan = b.assembled ? static_cast<std::size_t>(first_in_body) : n;
+}
+
+// The particles scanned apart (scan_wide_apart): those whose conservative radius (+ kSlack,
+// rc_of) is above rcut, at most 1 / wide_share of them, found from a histogram of the radii.
+// Every other particle has rc_of <= rcut, so a pair of them within the cut-off (at most
+// rc_of(i) + rc_of(j) apart) lies in adjacent columns of cells 2 rcut wide. A rigid body's
+// particles whose rows are assembled are never wide.
+void NeighborList::choose_wide(Build& b) {
+  const std::size_t n = b.n, nscan = b.nscan;
+  const double rmax = b.rmax;
+  const bool assembled = b.assembled;
+  b.rcut = rmax;
   wide_.clear();
-  if (scan_wide_apart && n > 0 && rmax > 0) {
-    constexpr int kBins = 64;
-    std::size_t hist[kBins] = {};
-    double rbody = 0;
+  if (!scan_wide_apart || n == 0 || !(rmax > 0)) return;
+  constexpr int kBins = 64;
+  std::size_t hist[kBins] = {};
+  double rbody = 0;
 #pragma omp parallel for schedule(static) reduction(+ : hist[:kBins]) reduction(max : rbody)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double rc = rc_of(i);
-      // (the top bin for the widest, and for a radius that is not a number, which a state that
-      // went bad in this step's drift can give before the step's check catches it)
-      hist[rc < rmax ? std::min(kBins - 1, static_cast<int>(rc / rmax * kBins)) : kBins - 1] += 1;
-      rbody = std::max(rbody, assembled && i >= nscan ? rc : 0.0);
-    }
-    const std::size_t most = wide_share > 0 ? n / wide_share : 0;
-    std::size_t above = 0;
-    int b = kBins;  // the lowest bin such that the bins from it up hold at most `most` particles
-    while (b > 0 && above + hist[b - 1] <= most) above += hist[--b];
-    rcut = std::min(rmax, std::max(rmax * b / kBins, rbody));
-    // (cells only a little smaller leave the rows' runs as many vectors long, so scanning the
-    // wide particles apart pays only for cells below kWidePays rmax)
-    if (rcut > kWidePays * rmax) rcut = rmax;
-    if (rcut < rmax) {
-      // the wide particles, in ascending order (each thread its static range, then in thread order)
-      const int nt = omp_get_max_threads();
-      if (static_cast<int>(wide_buf_.size()) < nt) wide_buf_.resize(nt);
-#pragma omp parallel
-      {
-        std::vector<std::int32_t>& mine = wide_buf_[omp_get_thread_num()];
-        mine.clear();
-#pragma omp for schedule(static)
-        for (std::size_t i = 0; i < n; ++i)
-          if (rc_of(i) > rcut) mine.push_back(static_cast<std::int32_t>(i));
-      }
-      for (int t = 0; t < nt; ++t) wide_.insert(wide_.end(), wide_buf_[t].begin(), wide_buf_[t].end());
-    }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rc = b.rc_of(i);
+    // (the top bin for the widest, and for a radius that is not a number, which a state that
+    // went bad in this step's drift can give before the step's check catches it)
+    hist[rc < rmax ? std::min(kBins - 1, static_cast<int>(rc / rmax * kBins)) : kBins - 1] += 1;
+    rbody = std::max(rbody, assembled && i >= nscan ? rc : 0.0);
   }
-  const double cell = 2.0 * rcut;
+  const std::size_t most = wide_share > 0 ? n / wide_share : 0;
+  std::size_t above = 0;
+  int bin = kBins;  // the lowest bin such that the bins from it up hold at most `most` particles
+  while (bin > 0 && above + hist[bin - 1] <= most) above += hist[--bin];
+  double rcut = std::min(rmax, std::max(rmax * bin / kBins, rbody));
+  // (cells only a little smaller leave the rows' runs as many vectors long, so scanning the
+  // wide particles apart pays only for cells below kWidePays rmax)
+  if (rcut > kWidePays * rmax) rcut = rmax;
+  b.rcut = rcut;
+  if (rcut >= rmax) return;
+  // the wide particles, in ascending order (each thread its static range, then in thread order)
+  const int nt = omp_get_max_threads();
+  if (static_cast<int>(wide_buf_.size()) < nt) wide_buf_.resize(nt);
+#pragma omp parallel
+  {
+    std::vector<std::int32_t>& mine = wide_buf_[omp_get_thread_num()];
+    mine.clear();
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      if (b.rc_of(i) > rcut) mine.push_back(static_cast<std::int32_t>(i));
+  }
+  for (int t = 0; t < nt; ++t) wide_.insert(wide_.end(), wide_buf_[t].begin(), wide_buf_[t].end());
+}
+
+// Columns: a 2-D grid in x-y (the fabric's plane) of cells at least 2 rcut wide, so a thin sheet
+// and a tall projectile both cost a few candidates per particle, and the grid has about as many
+// cells as the sheet has particles per layer. The particles are binned by a counting sort.
+void NeighborList::bin_columns(Build& b) {
+  const std::size_t n = b.n;
+  const double lx = b.lx, ly = b.ly, hx = b.hx, hy = b.hy;
+  const double cell = 2.0 * b.rcut;
   const int ncx = std::max(1, std::min(static_cast<int>((hx - lx) / cell) + 1, 1 << 14));
   const int ncy = std::max(1, std::min(static_cast<int>((hy - ly) / cell) + 1, 1 << 14));
-  const double csx = std::max(cell, (hx - lx) / ncx), csy = std::max(cell, (hy - ly) / ncy);
+  b.ncx = ncx;
+  b.ncy = ncy;
+  b.csx = std::max(cell, (hx - lx) / ncx);
+  b.csy = std::max(cell, (hy - ly) / ncy);
   const std::size_t ncell = static_cast<std::size_t>(ncx) * ncy;
+  b.ncell = ncell;
   if (ncell > 200'000'000) throw std::runtime_error("neighbour search: domain too large for the cell list");
-  auto cx_of = [&](double v) { return std::clamp(static_cast<int>((v - lx) / csx), 0, ncx - 1); };
-  auto cy_of = [&](double v) { return std::clamp(static_cast<int>((v - ly) / csy), 0, ncy - 1); };
   cell_start_.assign(ncell + 1, 0);
   cell_of_.resize(n);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
-    cell_of_[i] = static_cast<std::int32_t>(static_cast<std::size_t>(cy_of(yb_[i])) * ncx + cx_of(xb_[i]));
+    cell_of_[i] = static_cast<std::int32_t>(static_cast<std::size_t>(b.cy_of(yb_[i])) * ncx + b.cx_of(xb_[i]));
   for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   cell_items_.resize(n);
   fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) cell_items_[fill_[cell_of_[i]]++] = static_cast<std::int32_t>(i);
-  // Sort each column by z and pack the sorted particles' coordinates and reach contiguously.
+}
+
+// Each column sorted by z (ties by index, so the order is unique), and the sorted particles'
+// predicted paths, search radii, flags and bodies packed contiguously: what the cut-off test reads.
+void NeighborList::pack_columns(Build& b) {
+  const std::size_t n = b.n, ncell = b.ncell;
+  const ParticleState& p = b.p;
   sx_.resize(n); sy_.resize(n); sz_.resize(n); sr_.resize(n); sflags_.resize(n); sbody_.resize(n);
   svx_.resize(n); svy_.resize(n); svz_.resize(n);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (std::size_t c = 0; c < ncell; ++c) {
     const auto b0 = cell_items_.begin() + cell_start_[c], b1 = cell_items_.begin() + cell_start_[c + 1];
     if (b1 - b0 > 1)
-      std::sort(b0, b1, [&](std::int32_t a, std::int32_t b) { return zb_[a] < zb_[b] || (zb_[a] == zb_[b] && a < b); });
+      std::sort(b0, b1, [&](std::int32_t x, std::int32_t y) { return zb_[x] < zb_[y] || (zb_[x] == zb_[y] && x < y); });
     for (auto it = b0; it != b1; ++it) {
       const std::size_t k = static_cast<std::size_t>(it - cell_items_.begin());
       sx_[k] = xb_[*it]; sy_[k] = yb_[*it]; sz_[k] = zb_[*it];
-      sr_[k] = search_radius(*it);
+      sr_[k] = b.search_radius(*it);
       svx_[k] = vxb_[*it]; svy_[k] = vyb_[*it]; svz_[k] = vzb_[*it];
-      sflags_[k] = static_cast<std::uint8_t>((p.fixed[*it] != 0 ? kFixedFlag : 0) | (rc_of(*it) > rcut ? kWideFlag : 0));
+      sflags_[k] = static_cast<std::uint8_t>((p.fixed[*it] != 0 ? kFixedFlag : 0) | (b.rc_of(*it) > b.rcut ? kWideFlag : 0));
       sbody_[k] = p.body[*it];
     }
   }
-  offset_.resize(n + 1);
-  offset_[0] = 0;
-  above_.resize(n);
-  upper_offset_.resize(n + 1);
-  upper_offset_[0] = 0;
-  // The particle whose row is scanned, with the flags that exclude a pair with it (skip), and the
-  // exclusions past those its registers hold (not seen in a weave: more than kHeld partners).
-  auto searcher = [&](std::size_t i, std::int32_t skip) {
-    const std::int32_t h0 = bonds.offset[i], nh = bonds.offset[i + 1] - h0;
-    // (the single-precision copies: the cut-off test is symmetric to the bit, so j lists i
-    // exactly when i lists j, which the mirror slots need)
-    Searcher who{xb_[i], yb_[i], zb_[i], search_radius(i), vxb_[i], vyb_[i], vzb_[i], static_cast<std::int32_t>(i), skip,
-                 p.body[i], {}};
-    for (int k = 0; k < Searcher::kHeld; ++k) who.partner[k] = k < nh ? bonds.half_partner[h0 + k] : -1;
-    return who;
-  };
-  auto drop_bonded = [&](std::size_t i, std::int32_t* out, std::size_t kept) {
-    if (bonds.offset[i + 1] - bonds.offset[i] <= Searcher::kHeld) return kept;
-    std::size_t still = 0;
-    for (std::size_t q = 0; q < kept; ++q) {
-      out[still] = out[q];
-      still += bonds.bonded(static_cast<std::int32_t>(i), out[q]) ? 0 : 1;
-    }
-    return still;
-  };
-  // The candidate runs of columns [xa, xb] x [ya, yb] within [zlo, zhi], each handed to
-  // take(first place, past the last). A few layers: a row's columns are adjacent in the packed
-  // arrays and are taken whole, as one run (the distance filter is cheaper per candidate than the
-  // z window's binary searches); a thick stack gets its z window per column.
-  auto for_each_run = [&](int xa, int xb, int ya, int yb, double zlo, double zhi, auto&& take) {
-    const float* sz = sz_.data();
-    for (int y = ya; y <= yb; ++y) {
-      const std::size_t row0 = static_cast<std::size_t>(y) * ncx;
-      if (cell_start_[row0 + xb + 1] - cell_start_[row0 + xa] <= kWholeRun) {
-        take(cell_start_[row0 + xa], cell_start_[row0 + xb + 1]);
-        continue;
-      }
-      for (int x = xa; x <= xb; ++x) {
-        const float* b = sz + cell_start_[row0 + x];
-        const float* e = sz + cell_start_[row0 + x + 1];
-        const float* lo_it = std::lower_bound(b, e, zlo, [](float a, double v) { return a < v; });
-        const float* hi_it = std::upper_bound(lo_it, e, zhi, [](double v, float a) { return v < a; });
-        take(static_cast<std::int32_t>(lo_it - sz), static_cast<std::int32_t>(hi_it - sz));
-      }
-    }
-  };
-  const Columns columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
-                        svz_.data(), half,       cell_items_.data(), sflags_.data(), sbody_.data()};
-  const int nthreads = omp_get_max_threads();
-  // The wide particles' rows, scanned first: each in a window of columns wide enough for any
-  // partner (rc_of(i) + rmax), every particle a candidate. Their pairs with the particles that are
-  // not wide go into those particles' rows below, whose own scans skip the wide particles.
+  b.columns = Columns{sx_.data(),  sy_.data(), sz_.data(),         sr_.data(),     svx_.data(),   svy_.data(),
+                      svz_.data(), b.half,     cell_items_.data(), sflags_.data(), sbody_.data()};
+}
+
+// The wide particles' rows, scanned first (Build::scan_wide_row). Their pairs with the particles
+// that are not wide go into those particles' rows (wide_pairs_, for scan_rows), whose own scans
+// skip the wide particles.
+void NeighborList::scan_wide_rows(const Build& b) {
   const std::size_t nwide = wide_.size();
   wide_thread_.resize(nwide);
   wide_start_.resize(nwide);
   wide_len_.resize(nwide);
   wide_pairs_.clear();
-  if (nwide > 0) {
+  if (nwide == 0) return;
 #pragma omp parallel
-    {
-      const int t = omp_get_thread_num();
-      std::vector<std::int32_t>& buf = wide_buf_[t];  // (sized to the team when the wide were found)
-      std::size_t used = 0;
+  {
+    const int t = omp_get_thread_num();
+    std::vector<std::int32_t>& buf = wide_buf_[t];  // (sized to the team when the wide were found)
+    std::size_t used = 0;
 #pragma omp for schedule(dynamic, 4)
-      for (std::size_t w = 0; w < nwide; ++w) {
-        const std::size_t i = static_cast<std::size_t>(wide_[w]);
-        const double reach = rc_of(i) + rmax, zi = zb_[i];
-        const int cx = cx_of(xb_[i]), cy = cy_of(yb_[i]);
-        const int kx = static_cast<int>(std::min(std::ceil(reach / csx), static_cast<double>(ncx)));
-        const int ky = static_cast<int>(std::min(std::ceil(reach / csy), static_cast<double>(ncy)));
-        const int xa = std::max(cx - kx, 0), xb = std::min(cx + kx, ncx - 1);
-        const int ya = std::max(cy - ky, 0), yb = std::min(cy + ky, ncy - 1);
-        // (once to count, once to scan)
-        std::size_t total = 0;
-        for_each_run(xa, xb, ya, yb, zi - reach, zi + reach,
-                     [&](std::int32_t k0, std::int32_t k1) { total += static_cast<std::size_t>(k1 - k0); });
-        if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
-        std::int32_t* out = buf.data() + used;
-        const Searcher who = searcher(i, p.fixed[i] != 0 ? kFixedFlag : 0);
-        std::size_t kept = 0;
-        for_each_run(xa, xb, ya, yb, zi - reach, zi + reach,
-                     [&](std::int32_t k0, std::int32_t k1) { kept = within_cut(columns, who, k0, k1, out, kept); });
-        kept = drop_bonded(i, out, kept);
-        std::sort(out, out + kept);
-        wide_thread_[w] = t;
-        wide_start_[w] = used;
-        wide_len_[w] = static_cast<std::int32_t>(kept);
-        used += kept;
-      }
-    }
     for (std::size_t w = 0; w < nwide; ++w) {
-      const std::int32_t* r = wide_buf_[wide_thread_[w]].data() + wide_start_[w];
-      for (std::int32_t k = 0; k < wide_len_[w]; ++k)
-        if (!(rc_of(static_cast<std::size_t>(r[k])) > rcut)) wide_pairs_.emplace_back(r[k], wide_[w]);
+      const std::size_t kept = b.scan_wide_row(static_cast<std::size_t>(wide_[w]), buf, used);
+      wide_thread_[w] = t;
+      wide_start_[w] = used;
+      wide_len_[w] = static_cast<std::int32_t>(kept);
+      used += kept;
     }
-    std::sort(wide_pairs_.begin(), wide_pairs_.end());
   }
-  // One pass: the particles are dealt out in chunks (the projectile's particles and the fabric
-  // under it have the long candidate lists); each thread scans its chunks into its own buffer,
-  // noting where each chunk's rows start, then copies them into the CSR list at the offsets the
-  // row counts give.
+  for (std::size_t w = 0; w < nwide; ++w) {
+    const std::int32_t* r = wide_buf_[wide_thread_[w]].data() + wide_start_[w];
+    for (std::int32_t k = 0; k < wide_len_[w]; ++k)
+      if (!(b.rc_of(static_cast<std::size_t>(r[k])) > b.rcut)) wide_pairs_.emplace_back(r[k], wide_[w]);
+  }
+  std::sort(wide_pairs_.begin(), wide_pairs_.end());
+}
+
+// Every row, in one parallel pass: the particles are dealt out in chunks (the projectile's
+// particles and the fabric under it have the long candidate lists); each thread scans its chunks
+// into its own buffer (scan_chunks), the row counts then give the offsets (lay_out_rows), and each
+// thread copies its chunks' rows into the CSR list (copy_chunks).
+void NeighborList::scan_rows(const Build& b) {
+  const std::size_t n = b.n;
+  offset_.resize(n + 1);
+  offset_[0] = 0;
+  above_.resize(n);
+  upper_offset_.resize(n + 1);
+  upper_offset_[0] = 0;
+  const int nthreads = omp_get_max_threads();
   if (static_cast<int>(thread_rows_.size()) < nthreads) thread_rows_.resize(nthreads);
   if (static_cast<int>(thread_chunks_.size()) < nthreads) thread_chunks_.resize(nthreads);
   if (static_cast<int>(thread_tails_.size()) < nthreads) thread_tails_.resize(nthreads);
@@ -417,139 +552,128 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
 #pragma omp parallel reduction(max : longest) reduction(|| : overrun)
   {
     const int t = omp_get_thread_num();
-    std::vector<std::int32_t>& buf = thread_rows_[t];
-    std::vector<std::int32_t>& mine = thread_chunks_[t];
-    mine.clear();
-    if (mine.capacity() < nchunk) mine.reserve(nchunk);  // (kept between builds)
-    // how many of this thread's rows list each body particle (the assembled rows' lengths)
-    std::vector<std::int32_t>& tails = thread_tails_[t];
-    tails.assign(n - nscan, 0);  // (kept between builds: no allocation once sized)
-    std::size_t used = 0;
-#pragma omp for schedule(dynamic, 1) nowait
-    for (std::size_t ch = 0; ch < nchunk; ++ch) {
-      mine.push_back(static_cast<std::int32_t>(ch));
-      chunk_start_[ch] = used;
-      const std::size_t first = ch * kChunk;
-      // the chunk's first wide particle, and its first pair with one (both lists ascending)
-      std::size_t wcur = static_cast<std::size_t>(
-          std::lower_bound(wide_.begin(), wide_.end(), static_cast<std::int32_t>(first)) - wide_.begin());
-      const std::pair<std::int32_t, std::int32_t> first_pair(static_cast<std::int32_t>(first), -1);
-      std::size_t pcur = static_cast<std::size_t>(
-          std::lower_bound(wide_pairs_.begin(), wide_pairs_.end(), first_pair) - wide_pairs_.begin());
-      for (std::size_t i = first, i_end = std::min(n, (ch + 1) * kChunk); i < i_end; ++i) {
-        if (i >= nscan) {  // assembled below
-          above_[i] = 0;
-          offset_[i + 1] = 0;
-          continue;
-        }
-        std::int32_t* out = nullptr;
-        std::size_t kept = 0;
-        if (wcur < nwide && static_cast<std::size_t>(wide_[wcur]) == i) {  // scanned apart: its row from there
-          kept = static_cast<std::size_t>(wide_len_[wcur]);
-          if (buf.size() < used + kept + kRoom) buf.resize(used + kept + (used + kept) / 4 + 256);  // kept between builds
-          out = buf.data() + used;
-          const std::int32_t* from = wide_buf_[wide_thread_[wcur]].data() + wide_start_[wcur];
-          std::copy(from, from + kept, out);
-          ++wcur;
-        } else {
-          const int cx = cx_of(xb_[i]), cy = cy_of(yb_[i]);
-          const double ri = rc_of(i), zi = zb_[i];
-          // (its partners scanned here are not wide: within ri + rcut)
-          const double zlo = zi - (ri + rcut), zhi = zi + (ri + rcut);
-          // its pairs with wide particles, from their rows
-          while (pcur < wide_pairs_.size() && static_cast<std::size_t>(wide_pairs_[pcur].first) < i) ++pcur;
-          std::size_t pend = pcur;
-          while (pend < wide_pairs_.size() && static_cast<std::size_t>(wide_pairs_[pend].first) == i) ++pend;
-          // candidate ranges of the 3 x 3 columns around i, within the z window
-          std::int32_t k0[9], k1[9];
-          int ncol = 0;
-          std::size_t total = 0;
-          for_each_run(std::max(cx - 1, 0), std::min(cx + 1, ncx - 1), std::max(cy - 1, 0), std::min(cy + 1, ncy - 1), zlo,
-                       zhi, [&](std::int32_t a, std::int32_t b) {
-                         if (b == a) return;
-                         k0[ncol] = a;
-                         k1[ncol] = b;
-                         total += static_cast<std::size_t>(b - a);
-                         ++ncol;
-                       });
-          total += pend - pcur;
-          if (buf.size() < used + total + kRoom) buf.resize(used + total + (used + total) / 4 + 256);  // kept between builds
-          out = buf.data() + used;
-          // The exclusions (itself, two fixed particles, a wide particle, two of one rigid body, a
-          // bonded pair) in the cut-off test: a particle's bonded partners (two to four along a
-          // yarn) are held in registers, and any beyond those are tested after.
-          const Searcher who = searcher(i, (p.fixed[i] != 0 ? kFixedFlag : 0) | kWideFlag);
-          for (int q = 0; q < ncol; ++q) kept = within_cut(columns, who, k0[q], k1[q], out, kept);
-          for (; pcur < pend; ++pcur) out[kept++] = wide_pairs_[pcur].second;
-          kept = drop_bonded(i, out, kept);
-          // Sorted rows: the pair order, and hence every floating-point sum, is independent of
-          // the cell traversal order.
-          std::sort(out, out + kept);
-        }
-        // where the row's partners above i start (first_above), while the row is at hand
-        above_[i] = static_cast<std::int32_t>(std::upper_bound(out, out + kept, static_cast<std::int32_t>(i)) - out);
-        // the body particles it lists: the row's tail
-        for (std::size_t k = kept; k > 0 && static_cast<std::size_t>(out[k - 1]) >= nscan; --k) ++tails[out[k - 1] - nscan];
-        offset_[i + 1] = static_cast<std::int64_t>(kept);
-        longest = std::max(longest, static_cast<int>(kept));
-        used += kept;
-      }
-    }
+    longest = std::max(longest, scan_chunks(b, t, nchunk));
 #pragma omp barrier
 #pragma omp single
-    {
-      // the assembled rows' lengths: all their partners are below them
-      for (std::size_t i = nscan; i < n; ++i) {
-        std::int32_t c = 0;
-        for (int q = 0; q < omp_get_num_threads(); ++q) c += thread_tails_[q][i - nscan];  // (this build's team)
-        offset_[i + 1] = c;
-        above_[i] = c;
-        longest = std::max(longest, static_cast<int>(c));
-      }
-      // the row offsets, and the upper pairs' (each row's partners above its particle)
-      for (std::size_t i = 0; i < n; ++i) {
-        upper_offset_[i + 1] = upper_offset_[i] + static_cast<std::size_t>(offset_[i + 1] - above_[i]);
-        offset_[i + 1] += offset_[i];
-      }
-      const std::size_t all = static_cast<std::size_t>(offset_[n]);
-      // Grow with headroom so the list is rarely reallocated as contacts multiply.
-      if (all > list_.capacity()) list_.reserve(all + all / 2 + 1024);
-      list_.resize(all);
-      // The upper pairs as one flat list (kept between builds: no allocation once grown).
-      const std::size_t nup = upper_offset_[n];
-      for (auto* v : {&upper_i_, &upper_j_}) {
-        if (v->capacity() < nup) v->reserve(nup + nup / 2 + 1024);
-        v->resize(nup);
-      }
-      if (upper_slot_.capacity() < nup) upper_slot_.reserve(nup + nup / 2 + 1024);
-      upper_slot_.resize(nup);
-    }
-    // Each chunk's rows into the list, and their upper pairs, from the thread's buffer.
-    for (const std::int32_t ch : mine) {
-      const std::size_t i0 = static_cast<std::size_t>(ch) * kChunk, i1 = std::min(nscan, i0 + kChunk);
-      if (i0 >= i1) continue;  // (only assembled rows: nothing in the buffer)
-      const std::int32_t* from = buf.data() + chunk_start_[ch];
-      const std::size_t len = static_cast<std::size_t>(offset_[i1] - offset_[i0]);
-      if (chunk_start_[ch] + len > buf.size()) { overrun = true; continue; }  // (cannot happen: the scan wrote them)
-      std::copy(from, from + len, list_.begin() + offset_[i0]);
-      for (std::size_t i = i0; i < i1; ++i) {
-        const std::int32_t* r = from + (offset_[i] - offset_[i0]);
-        std::size_t u = upper_offset_[i];
-        for (std::int32_t k = above_[i]; k < count(i); ++k, ++u) {
-          upper_i_[u] = static_cast<std::int32_t>(i);
-          upper_j_[u] = r[k];
-          upper_slot_[u] = static_cast<std::uint32_t>(slot(i, k));
-        }
-      }
-    }
+    longest = std::max(longest, lay_out_rows(b));
+    if (!copy_chunks(b, t)) overrun = true;
   }
   longest_row_ = longest;
   if (overrun) throw std::logic_error("neighbour list: a chunk's rows run past its thread's buffer");
-  // Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back. Rows are
-  // sorted, so row j's partners below j are met in the upper pairs' order (ascending i): the k-th
-  // upper pair that names j comes from row j's k-th entry. Each thread walks the upper pairs and
-  // takes those whose j is in its range, with a cursor per row (cell_of_, free after the scan),
-  // instead of a binary search in row j per pair (whose row is anywhere in memory).
+}
+
+// Thread t's part of the row scan (called by every thread of scan_rows' team): the chunks it is
+// dealt, each row into its buffer, the row's length into offset_[i + 1] and where its partners
+// above i start into above_[i]. Returns the longest of its rows.
+int NeighborList::scan_chunks(const Build& b, int t, std::size_t nchunk) {
+  const std::size_t n = b.n, nscan = b.nscan, nwide = wide_.size();
+  std::vector<std::int32_t>& buf = thread_rows_[t];
+  std::vector<std::int32_t>& mine = thread_chunks_[t];
+  mine.clear();
+  if (mine.capacity() < nchunk) mine.reserve(nchunk);  // (kept between builds)
+  // how many of this thread's rows list each body particle (the assembled rows' lengths)
+  std::vector<std::int32_t>& tails = thread_tails_[t];
+  tails.assign(n - nscan, 0);  // (kept between builds: no allocation once sized)
+  std::size_t used = 0;
+  int longest = 0;
+#pragma omp for schedule(dynamic, 1) nowait
+  for (std::size_t ch = 0; ch < nchunk; ++ch) {
+    mine.push_back(static_cast<std::int32_t>(ch));
+    chunk_start_[ch] = used;
+    const std::size_t first = ch * kChunk;
+    // the chunk's first wide particle, and its first pair with one (both lists ascending)
+    std::size_t wcur = static_cast<std::size_t>(
+        std::lower_bound(wide_.begin(), wide_.end(), static_cast<std::int32_t>(first)) - wide_.begin());
+    const std::pair<std::int32_t, std::int32_t> first_pair(static_cast<std::int32_t>(first), -1);
+    std::size_t pcur = static_cast<std::size_t>(
+        std::lower_bound(wide_pairs_.begin(), wide_pairs_.end(), first_pair) - wide_pairs_.begin());
+    for (std::size_t i = first, i_end = std::min(n, (ch + 1) * kChunk); i < i_end; ++i) {
+      if (i >= nscan) {  // assembled in lay_out_rows and link_mirrors
+        above_[i] = 0;
+        offset_[i + 1] = 0;
+        continue;
+      }
+      const bool wide = wcur < nwide && static_cast<std::size_t>(wide_[wcur]) == i;  // scanned apart: its row from there
+      const std::size_t kept = wide ? b.copy_wide_row(wcur++, buf, used) : b.scan_row(i, pcur, buf, used);
+      const std::int32_t* out = buf.data() + used;
+      // where the row's partners above i start (first_above), while the row is at hand
+      above_[i] = static_cast<std::int32_t>(std::upper_bound(out, out + kept, static_cast<std::int32_t>(i)) - out);
+      // the body particles it lists: the row's tail
+      for (std::size_t k = kept; k > 0 && static_cast<std::size_t>(out[k - 1]) >= nscan; --k) ++tails[out[k - 1] - nscan];
+      offset_[i + 1] = static_cast<std::int64_t>(kept);
+      longest = std::max(longest, static_cast<int>(kept));
+      used += kept;
+    }
+  }
+  return longest;
+}
+
+// Once every row is scanned (one thread of the team): the assembled rows' lengths, all their
+// partners being below them; the row offsets and the upper pairs' (each row's partners above its
+// particle); and the list and the upper pairs sized for them. Returns the longest assembled row.
+int NeighborList::lay_out_rows(const Build& b) {
+  const std::size_t n = b.n, nscan = b.nscan;
+  const int team = omp_get_num_threads();  // (this build's team)
+  int longest = 0;
+  for (std::size_t i = nscan; i < n; ++i) {
+    std::int32_t c = 0;
+    for (int q = 0; q < team; ++q) c += thread_tails_[q][i - nscan];
+    offset_[i + 1] = c;
+    above_[i] = c;
+    longest = std::max(longest, static_cast<int>(c));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    upper_offset_[i + 1] = upper_offset_[i] + static_cast<std::size_t>(offset_[i + 1] - above_[i]);
+    offset_[i + 1] += offset_[i];
+  }
+  const std::size_t all = static_cast<std::size_t>(offset_[n]);
+  // Grow with headroom so the list is rarely reallocated as contacts multiply.
+  if (all > list_.capacity()) list_.reserve(all + all / 2 + 1024);
+  list_.resize(all);
+  // The upper pairs as one flat list (kept between builds: no allocation once grown).
+  const std::size_t nup = upper_offset_[n];
+  for (auto* v : {&upper_i_, &upper_j_}) {
+    if (v->capacity() < nup) v->reserve(nup + nup / 2 + 1024);
+    v->resize(nup);
+  }
+  if (upper_slot_.capacity() < nup) upper_slot_.reserve(nup + nup / 2 + 1024);
+  upper_slot_.resize(nup);
+  return longest;
+}
+
+// Thread t's chunks' rows into the list, and their upper pairs, from its buffer. Returns false if
+// a chunk's rows would run past the buffer (which cannot happen: the scan wrote them).
+bool NeighborList::copy_chunks(const Build& b, int t) {
+  const std::vector<std::int32_t>& buf = thread_rows_[t];
+  bool fits = true;
+  for (const std::int32_t ch : thread_chunks_[t]) {
+    const std::size_t i0 = static_cast<std::size_t>(ch) * kChunk, i1 = std::min(b.nscan, i0 + kChunk);
+    if (i0 >= i1) continue;  // (only assembled rows: nothing in the buffer)
+    const std::int32_t* from = buf.data() + chunk_start_[ch];
+    const std::size_t len = static_cast<std::size_t>(offset_[i1] - offset_[i0]);
+    if (chunk_start_[ch] + len > buf.size()) { fits = false; continue; }
+    std::copy(from, from + len, list_.begin() + offset_[i0]);
+    for (std::size_t i = i0; i < i1; ++i) {
+      const std::int32_t* r = from + (offset_[i] - offset_[i0]);
+      std::size_t u = upper_offset_[i];
+      for (std::int32_t k = above_[i]; k < count(i); ++k, ++u) {
+        upper_i_[u] = static_cast<std::int32_t>(i);
+        upper_j_[u] = r[k];
+        upper_slot_[u] = static_cast<std::uint32_t>(slot(i, k));
+      }
+    }
+  }
+  return fits;
+}
+
+// Mirror slots: for the entry of j in row i (j > i), where i sits in row j, and back; and the
+// assembled rows' entries. Rows are sorted, so row j's partners below j are met in the upper
+// pairs' order (ascending i): the k-th upper pair that names j comes from row j's k-th entry. Each
+// thread walks the upper pairs and takes those whose j is in its range, with a cursor per row
+// (cell_of_, free after the scan), instead of a binary search in row j per pair (whose row is
+// anywhere in memory).
+void NeighborList::link_mirrors(const Build& b) {
+  const std::size_t n = b.n, nscan = b.nscan;
   if (list_.size() >= std::numeric_limits<std::uint32_t>::max())
     throw std::runtime_error("neighbour list: more slots than a 32-bit mirror index can name");
   if (mirror_.capacity() < list_.size()) mirror_.reserve(list_.capacity());
@@ -570,9 +694,9 @@ void NeighborList::build(const ParticleState& p, const BondTable& bonds, const s
       if (k >= above_[j]) { asymmetric = true; break; }
       if (j >= nscan) list_[slot(j, k)] = upper_i_[u];  // an assembled row
       else if (row(j)[k] != upper_i_[u]) { asymmetric = true; break; }
-      const std::size_t a = upper_slot_[u], b = slot(j, k);
-      mirror_[a] = static_cast<std::uint32_t>(b);
-      mirror_[b] = static_cast<std::uint32_t>(a);
+      const std::size_t a = upper_slot_[u], c = slot(j, k);
+      mirror_[a] = static_cast<std::uint32_t>(c);
+      mirror_[c] = static_cast<std::uint32_t>(a);
     }
     // every partner below j was met
     for (std::size_t j = j0; j < j1 && !asymmetric; ++j) asymmetric = cursor[j] != above_[j];

@@ -105,6 +105,18 @@ class NeighborList {
   std::int64_t cost_before(std::size_t i) const;  // the listed entries and particle costs of rows 0..i-1
   std::size_t first_at_cost(std::int64_t target) const;
   mutable ThreadSplit check_split_;  // (a schedule, not state: needs_rebuild stays const)
+  // build's phases, in order (neighbor_list.cpp); Build holds what they share
+  struct Build;
+  void predict_paths(Build& b);
+  void choose_wide(Build& b);
+  void bin_columns(Build& b);
+  void pack_columns(Build& b);
+  void scan_wide_rows(const Build& b);
+  void scan_rows(const Build& b);
+  int scan_chunks(const Build& b, int t, std::size_t nchunk);  // (the parts of scan_rows)
+  int lay_out_rows(const Build& b);
+  bool copy_chunks(const Build& b, int t);
+  void link_mirrors(const Build& b);
   // Each particle's predicted path at the last build (its position at mid-horizon and its
   // velocity) and its h_i, in single precision: the rebuild test keeps a margin (kSlack) larger
   // than their rounding, so it stays conservative.
