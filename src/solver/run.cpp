@@ -9,7 +9,9 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
+#include <string>
 
 #include "core/build_info.hpp"
 #include "core/cpu_affinity.hpp"
@@ -80,133 +82,239 @@ void write_checkpoint(const std::string& path, const Scenario& s, Simulation& si
   write_file_atomic(path, w.sealed(sizeof checkpoint_magic));  // the payload's checksum appended
 }
 
-nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, RunState& st, bool resumed) {
-  const auto ticks_at_start = read_cpu_ticks();  // the machine's CPU time, for the steal share
-  const auto t_start = clock_type::now();
-  const long steps_at_start = sim.steps();  // a resumed run: its phase times count this process only
-  SnapshotSeries snapshots(opt.out_dir.empty() ? "" : opt.out_dir + "/" + snapshot_folder, s.output.snapshot_interval_us,
-                           resumed ? sim.time() : -1.0);
-  if (!resumed) snapshots.maybe_write(sim);  // t = 0, then every interval (docs/visualisation.md)
-  const double J = units::energy_to_joule;
-  // The nose has passed the stack once it is its thickness plus the standoff past its start.
-  StopRule stop_rule(sim.weave.top_z - sim.weave.bottom_z + s.projectile.standoff_cm);
-  stop_rule.state = st.stop;
-  std::string failure;
-  auto last_progress = clock_type::now();
-  const auto progress_every = std::chrono::milliseconds(opt.progress_tty ? 500 : 5000);
-  auto wall_now = [&] { return st.wall_before + std::chrono::duration<double>(clock_type::now() - t_start).count(); };
-  const bool checkpoints = !opt.out_dir.empty() && s.output.checkpoint_interval_us > 0;
-  int checkpoint_count = 0;        // written by this process (a resumed run counts its own)
-  double checkpoint_seconds = 0;
+// What the summary reports of this process's pass through the step loop, besides the simulation
+// and the driver's state.
+struct LoopRecord {
+  double wall = 0;                // s: the run's wall time, a resumed run's earlier part included
+  std::optional<CpuShares> cpu;   // the machine's CPU time over this process's run (cpu_steal.hpp)
+  long steps = 0;                 // this process's steps (its phase times count these)
+  long steps_continued = 0;       // of those, the steps that ended continued (Simulation::StepEnd)
+  nlohmann::json snapshots, checkpoints;  // what was written of each (null: none are taken)
+};
+
+// One process's pass through the step loop (a run, or the rest of a resumed one), with what it
+// keeps besides the simulation and the driver's state: the snapshot series, the stop rule, the
+// checkpoints it wrote and the progress line.
+class StepLoop {
+ public:
+  StepLoop(const Scenario& s, const RunOptions& opt, Simulation& sim, RunState& st, bool resumed)
+      : s_(s),
+        opt_(opt),
+        sim_(sim),
+        st_(st),
+        snapshots_(opt.out_dir.empty() ? "" : opt.out_dir + "/" + snapshot_folder, s.output.snapshot_interval_us,
+                   resumed ? sim.time() : -1.0),
+        // The nose has passed the stack once it is its thickness plus the standoff past its start.
+        stop_rule_(sim.weave.top_z - sim.weave.bottom_z + s.projectile.standoff_cm),
+        checkpoints_(!opt.out_dir.empty() && s.output.checkpoint_interval_us > 0) {
+    if (!resumed) snapshots_.maybe_write(sim);  // t = 0, then every interval (docs/visualisation.md)
+    stop_rule_.state = st.stop;
+    v_last_ = sim.projectile_axial_velocity();
+  }
+
+  // Steps to the end time, or to a decided outcome where the run stops there. Returns why the run
+  // failed ("" where it did not).
+  std::string run() {
+    try {
+      while (sim_.time() < s_.run.end_time_us) {
+        const bool observed = step();
+        if (finishing_) break;  // (the step after a stop that a step not ended observed found)
+        const double v = sim_.projectile_axial_velocity();
+        if (sim_.time() >= st_.next_history - 1e-12 || sim_.time() >= s_.run.end_time_us) record_history();
+        const Next next = apply_stop_rules(v, observed);
+        if (next == Next::stop) break;
+        if (next == Next::one_more_step) {
+          finishing_ = true;
+          continue;
+        }
+        snapshots_.maybe_write(sim_);
+        write_checkpoint_if_due();
+        report_progress(v);
+      }
+    } catch (const RunFailure& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  // After the loop: the last snapshot, and what the summary reports of the loop.
+  LoopRecord finish() {
+    if (!opt_.quiet && opt_.progress_tty) fmt::print(stderr, "\n");
+    snapshots_.finish(sim_);
+    LoopRecord r;
+    r.wall = wall_now();
+    r.steps_continued = steps_continued_;
+    if (snapshots_.active()) r.snapshots = snapshots_.summary();
+    if (checkpoints_) r.checkpoints = {{"written", checkpoint_count_}, {"seconds", checkpoint_seconds_}};
+    return r;
+  }
+
+  // The outcome of a run that reached its end time undecided, from its state there (model.md
+  // "Residual velocity"); v: the projectile's axial velocity at the end.
+  void decide_at_end(double v, bool failed) {
+    if (!failed && st_.outcome == "in_contact_at_end") {
+      if (v <= 0) {
+        st_.outcome = "stopped";
+        st_.decision = stop_rule_.evidence(sim_, "stopped").dump();
+      } else if (stop_rule_.perforated_at_end(sim_)) {
+        st_.outcome = "perforated";
+        st_.decided_by = "at the end time: " + stop_rule_.perforation_reason();
+        st_.decision = stop_rule_.evidence(sim_, "perforated_at_end").dump();
+      } else {
+        st_.decision = stop_rule_.evidence(sim_, "end_time").dump();
+      }
+    }
+    st_.stop = stop_rule_.state;
+  }
+
+ private:
+  // What the loop does after the stop rules: go on with this step's outputs, take one more step
+  // (which ends observed) and stop, or stop now.
+  enum class Next { go_on, one_more_step, stop };
+
+  double wall_now() const { return st_.wall_before + std::chrono::duration<double>(clock_type::now() - t_start_).count(); }
 
   // Whether anything reads the particles after the coming step (Simulation::StepEnd): a history
   // row, a snapshot, a checkpoint, the end, the stop rule's look at the fabric ahead, or a stop.
   // A stop is decided by the velocity after the step, so steps end observed once the last step's
   // change of velocity, eight times over, would reach zero (a stop found after a step that did
-  // not end observed takes one more step, which does: finishing).
-  double v_last = sim.projectile_axial_velocity();  // before the last step
-  long steps_continued = 0;
-  bool finishing = false;
-  auto observed_after = [&](double t_next, double v_now) {
-    if (!opt.fuse_steps || opt.before_step || finishing) return true;
-    if (t_next >= s.run.end_time_us || t_next >= st.next_history - 1e-12 || snapshots.due(t_next)) return true;
-    if (checkpoints && t_next >= st.next_checkpoint - 1e-12) return true;
-    if (stop_rule.wants_look(t_next)) return true;
-    if (!s.run.stop_when_decided) return false;
-    return v_now + 8.0 * std::min(0.0, v_now - v_last) <= 0;
-  };
-
-  try {
-    while (sim.time() < s.run.end_time_us) {
-      if (opt.before_step) opt.before_step(sim);
-      const double v_now = sim.projectile_axial_velocity();
-      const bool observed = observed_after(sim.time() + sim.dt(), v_now);
-      v_last = v_now;
-      sim.step(observed ? Simulation::StepEnd::observed : Simulation::StepEnd::continues);
-      steps_continued += observed ? 0 : 1;
-      // Every step: a non-finite state or a kinetic energy above the total (energy created from
-      // nothing) stops the run with a diagnosis.
-      if (!sim.state_finite()) sim.check_state();
-      if (sim.translational_kinetic() > (1.0 + s.run.energy_tolerance) * st.E0 || !std::isfinite(sim.translational_kinetic()))
-        throw RunFailure(fmt::format("kinetic energy {:.4g} J exceeds the initial total {:.4g} J by more than the "
-                                     "tolerance at t = {:.4f} us (step {}): the run is unstable; reduce run.time_step_safety",
-                                     sim.translational_kinetic() * J, st.E0 * J, sim.time(), sim.steps()));
-      if (finishing) break;  // (the step after a stop that a step not ended observed found)
-      const double v = sim.projectile_axial_velocity();
-      if (sim.time() >= st.next_history - 1e-12 || sim.time() >= s.run.end_time_us) {
-        st.next_history += s.output.history_interval_us;
-        const EnergyLedger e = sim.energy();
-        st.history += history_row(sim, e);
-        sim.check_state();
-        const double err = (e.total() - st.E0) / st.E0;
-        st.max_energy_error = std::max(st.max_energy_error, std::abs(err));
-        if (!std::isfinite(e.total()) || err > s.run.energy_tolerance)
-          throw RunFailure(fmt::format("total energy grew by {:.2f} % (tolerance {:.2f} %) at t = {:.4f} us: the run is "
-                                       "unstable; reduce run.time_step_safety",
-                                       100 * err, 100 * s.run.energy_tolerance, sim.time()));
-      }
-      // Stop rules (model.md "Residual velocity").
-      if (v <= 0) {
-        st.outcome = "stopped";
-        st.decided_by = fmt::format("projectile stopped at t = {:.3f} us", sim.time());
-        st.decision = stop_rule.evidence(sim, "stopped").dump();
-        if (s.run.stop_when_decided) {
-          if (!sim.drift_pending()) break;
-          finishing = true;  // (one more step, which ends observed)
-          continue;
-        }
-      }
-      if (stop_rule.after_step(sim, observed) && st.outcome == "in_contact_at_end") {
-        st.outcome = "perforated";
-        st.decided_by = stop_rule.perforation_reason();
-        st.decision = stop_rule.evidence(sim, "perforated").dump();
-        if (s.run.stop_when_decided) break;  // (a look happens only after a step that ended observed)
-      }
-      st.stop = stop_rule.state;
-      snapshots.maybe_write(sim);
-      if (checkpoints && sim.time() >= st.next_checkpoint - 1e-12) {
-        const auto c0 = clock_type::now();
-        st.next_checkpoint += s.output.checkpoint_interval_us;
-        write_checkpoint(opt.out_dir + "/checkpoint.bin", s, sim, st, wall_now());
-        ++checkpoint_count;
-        checkpoint_seconds += std::chrono::duration<double>(clock_type::now() - c0).count();
-      }
-      if (!opt.quiet && clock_type::now() - last_progress > progress_every) {
-        last_progress = clock_type::now();
-        const double el = wall_now();
-        const double eta = el / std::max(sim.time(), 1e-9) * (s.run.end_time_us - sim.time());
-        fmt::print(stderr, "{}t = {:8.3f} us  v = {:7.2f} m/s  dt = {:.3e} us  steps {}  ETA {:.0f} s{}",
-                   opt.progress_tty ? "\r" : "", sim.time(), v * units::cm_us_to_m_s, sim.dt(), sim.steps(), eta,
-                   opt.progress_tty ? "   " : "\n");
-      }
-    }
-  } catch (const RunFailure& e) {
-    failure = e.what();
+  // not end observed takes one more step, which does: finishing_).
+  bool observed_after(double t_next, double v_now) const {
+    if (!opt_.fuse_steps || opt_.before_step || finishing_) return true;
+    if (t_next >= s_.run.end_time_us || t_next >= st_.next_history - 1e-12 || snapshots_.due(t_next)) return true;
+    if (checkpoints_ && t_next >= st_.next_checkpoint - 1e-12) return true;
+    if (stop_rule_.wants_look(t_next)) return true;
+    if (!s_.run.stop_when_decided) return false;
+    return v_now + 8.0 * std::min(0.0, v_now - v_last_) <= 0;
   }
-  if (!opt.quiet && opt.progress_tty) fmt::print(stderr, "\n");
-  snapshots.finish(sim);
 
-  const double wall = wall_now();
-  const auto cpu = cpu_shares(ticks_at_start, read_cpu_ticks());
-  const EnergyLedger e = sim.energy();
-  const EnergyLedger& e0 = st.e0;
-  const double E0 = st.E0;
-  double v = sim.projectile_axial_velocity();
-  if (failure.empty() && st.outcome == "in_contact_at_end") {
+  // One step, and the check after every step: a non-finite state or a kinetic energy above the
+  // total (energy created from nothing) stops the run with a diagnosis. Returns whether the step
+  // ended observed.
+  bool step() {
+    if (opt_.before_step) opt_.before_step(sim_);
+    const double v_now = sim_.projectile_axial_velocity();
+    const bool observed = observed_after(sim_.time() + sim_.dt(), v_now);
+    v_last_ = v_now;
+    sim_.step(observed ? Simulation::StepEnd::observed : Simulation::StepEnd::continues);
+    steps_continued_ += observed ? 0 : 1;
+    if (!sim_.state_finite()) sim_.check_state();
+    const double kinetic = sim_.translational_kinetic();
+    if (kinetic > (1.0 + s_.run.energy_tolerance) * st_.E0 || !std::isfinite(kinetic))
+      throw RunFailure(fmt::format("kinetic energy {:.4g} J exceeds the initial total {:.4g} J by more than the "
+                                   "tolerance at t = {:.4f} us (step {}): the run is unstable; reduce run.time_step_safety",
+                                   kinetic * units::energy_to_joule, st_.E0 * units::energy_to_joule, sim_.time(),
+                                   sim_.steps()));
+    return observed;
+  }
+
+  // A history row, and the energy check at each: a total that grew by more than the tolerance
+  // stops the run with a diagnosis.
+  void record_history() {
+    st_.next_history += s_.output.history_interval_us;
+    const EnergyLedger e = sim_.energy();
+    st_.history += history_row(sim_, e);
+    sim_.check_state();
+    const double err = (e.total() - st_.E0) / st_.E0;
+    st_.max_energy_error = std::max(st_.max_energy_error, std::abs(err));
+    if (!std::isfinite(e.total()) || err > s_.run.energy_tolerance)
+      throw RunFailure(fmt::format("total energy grew by {:.2f} % (tolerance {:.2f} %) at t = {:.4f} us: the run is "
+                                   "unstable; reduce run.time_step_safety",
+                                   100 * err, 100 * s_.run.energy_tolerance, sim_.time()));
+  }
+
+  // The stop rules after a step (model.md "Residual velocity"): the projectile stopped (v <= 0), or
+  // perforated, which the stop rule looks for only after a step that ended observed. A stop found
+  // after a step that did not end observed is finished by one more step, which does.
+  Next apply_stop_rules(double v, bool observed) {
     if (v <= 0) {
-      st.outcome = "stopped";
-      st.decision = stop_rule.evidence(sim, "stopped").dump();
-    } else if (stop_rule.perforated_at_end(sim)) {
-      st.outcome = "perforated";
-      st.decided_by = "at the end time: " + stop_rule.perforation_reason();
-      st.decision = stop_rule.evidence(sim, "perforated_at_end").dump();
-    } else {
-      st.decision = stop_rule.evidence(sim, "end_time").dump();
+      st_.outcome = "stopped";
+      st_.decided_by = fmt::format("projectile stopped at t = {:.3f} us", sim_.time());
+      st_.decision = stop_rule_.evidence(sim_, "stopped").dump();
+      if (s_.run.stop_when_decided) return sim_.drift_pending() ? Next::one_more_step : Next::stop;
     }
+    if (stop_rule_.after_step(sim_, observed) && st_.outcome == "in_contact_at_end") {
+      st_.outcome = "perforated";
+      st_.decided_by = stop_rule_.perforation_reason();
+      st_.decision = stop_rule_.evidence(sim_, "perforated").dump();
+      if (s_.run.stop_when_decided) return Next::stop;
+    }
+    st_.stop = stop_rule_.state;
+    return Next::go_on;
   }
-  st.stop = stop_rule.state;
+
+  void write_checkpoint_if_due() {
+    if (!checkpoints_ || sim_.time() < st_.next_checkpoint - 1e-12) return;
+    const auto c0 = clock_type::now();
+    st_.next_checkpoint += s_.output.checkpoint_interval_us;
+    write_checkpoint(opt_.out_dir + "/checkpoint.bin", s_, sim_, st_, wall_now());
+    ++checkpoint_count_;
+    checkpoint_seconds_ += std::chrono::duration<double>(clock_type::now() - c0).count();
+  }
+
+  // The progress line on stderr (a terminal's rewritten in place), at most every half second on a
+  // terminal and every five seconds otherwise.
+  void report_progress(double v) {
+    if (opt_.quiet || clock_type::now() - last_progress_ <= progress_every_) return;
+    last_progress_ = clock_type::now();
+    const double el = wall_now();
+    const double eta = el / std::max(sim_.time(), 1e-9) * (s_.run.end_time_us - sim_.time());
+    fmt::print(stderr, "{}t = {:8.3f} us  v = {:7.2f} m/s  dt = {:.3e} us  steps {}  ETA {:.0f} s{}",
+               opt_.progress_tty ? "\r" : "", sim_.time(), v * units::cm_us_to_m_s, sim_.dt(), sim_.steps(), eta,
+               opt_.progress_tty ? "   " : "\n");
+  }
+
+  const Scenario& s_;
+  const RunOptions& opt_;
+  Simulation& sim_;
+  RunState& st_;
+  const clock_type::time_point t_start_ = clock_type::now();
+  SnapshotSeries snapshots_;
+  StopRule stop_rule_;
+  const bool checkpoints_;
+  int checkpoint_count_ = 0;  // written by this process (a resumed run counts its own)
+  double checkpoint_seconds_ = 0;
+  clock_type::time_point last_progress_ = clock_type::now();
+  const clock_type::duration progress_every_ = std::chrono::milliseconds(opt_.progress_tty ? 500 : 5000);
+  double v_last_ = 0;  // the projectile's axial velocity before the last step
+  long steps_continued_ = 0;
+  bool finishing_ = false;
+};
+
+// The energy ledger's part of the summary: the initial and final totals, where the energy went,
+// and the balance's error at the end and at its worst (docs/outputs.md).
+nlohmann::json energy_summary(const RunState& st, const EnergyLedger& e) {
+  const double J = units::energy_to_joule;
+  const EnergyLedger& e0 = st.e0;
+  const double E0 = st.E0, final_total = e.total();
+  return {
+      {"initial_total", E0 * J},
+      {"final_total", final_total * J},
+      {"projectile_kinetic_initial", e0.projectile_kinetic * J},
+      {"projectile_kinetic_final", e.projectile_kinetic * J},
+      {"projectile_rotational_final", e.projectile_rotational * J},
+      {"target_kinetic", (e.target_kinetic + e.target_rotational) * J},
+      {"target_translational", e.target_kinetic * J},
+      {"target_rotational", e.target_rotational * J},
+      {"strain", e.strain() * J},
+      {"bar_strain", e.bar_strain * J},
+      {"rotational_strain", e.rotational_strain * J},
+      {"internal", e.internal * J},
+      {"dissipated", e.dissipated() * J},
+      {"dissipated_damage", e.dissipated_damage * J},
+      {"dissipated_viscous", e.dissipated_viscous * J},
+      {"dissipated_friction", e.dissipated_friction * J},
+      {"relative_error", std::abs(final_total - E0) / E0},
+      {"max_relative_error", std::max(st.max_energy_error, std::abs(final_total - E0) / E0)},
+  };
+}
+
+// summary.json (docs/outputs.md): the outcome and residual velocity, the model's size, the cost,
+// and the energy ledger. e and v: the energy and the projectile's axial velocity at the end;
+// failure: why the run failed ("" where it did not).
+nlohmann::json summarize(const Scenario& s, const Simulation& sim, const RunState& st, const LoopRecord& loop,
+                         const EnergyLedger& e, double v, const std::string& failure) {
   const double vr = st.outcome == "stopped" ? 0.0 : std::max(0.0, v);
-  const double final_total = e.total();
   nlohmann::json out;
   out["scenario"] = s.name;
   add_build_info(out);  // weft_version, weft_commit, build_type, build_flags, compiler
@@ -236,20 +344,20 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   out["steps"] = sim.steps();
   // (this process's steps that ended with the next one's first half kick and drift done:
   // Simulation::StepEnd::continues)
-  out["steps_continued"] = steps_continued;
+  out["steps_continued"] = loop.steps_continued;
   out["end_time_us"] = sim.time();
   out["time_step_us"] = sim.steps() > 0 ? sim.time() / sim.steps() : sim.dt();
-  out["wall_seconds"] = wall;
+  out["wall_seconds"] = loop.wall;
   out["threads"] = st.threads;
   out["cpus"] = started_cpus();  // where its threads may run (cpu_affinity.hpp)
   // what the host took of the machine's CPU time over this process's run (cpu_steal.hpp)
-  out["cpu_steal_fraction"] = cpu ? nlohmann::json(cpu->steal) : nlohmann::json(nullptr);
+  out["cpu_steal_fraction"] = loop.cpu ? nlohmann::json(loop.cpu->steal) : nlohmann::json(nullptr);
   out["thread_shares"] = thread_shares_report(sim);  // how the loops ended up cut (thread_split.hpp)
   out["ns_per_particle_step"] =
-      sim.steps() > 0 ? wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
-  out["phase_ns_per_particle_step"] = phase_profile(sim, sim.steps() - steps_at_start);  // this process's steps
-  if (snapshots.active()) out["snapshots"] = snapshots.summary();
-  if (checkpoints) out["checkpoints"] = {{"written", checkpoint_count}, {"seconds", checkpoint_seconds}};
+      sim.steps() > 0 ? loop.wall * 1e9 / (static_cast<double>(sim.particles.size()) * sim.steps()) : 0.0;
+  out["phase_ns_per_particle_step"] = phase_profile(sim, loop.steps);  // this process's steps
+  if (!loop.snapshots.is_null()) out["snapshots"] = loop.snapshots;
+  if (!loop.checkpoints.is_null()) out["checkpoints"] = loop.checkpoints;
   out["neighbor_list_builds"] = sim.neighbors.builds();
   out["failed_particles"] = sim.failed_particles();
   // Peak temperature over all particles, and over the intact ones (damage < 1): failed debris goes on
@@ -261,26 +369,25 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   }
   out["max_temperature_k"] = t_max;
   out["max_temperature_intact_k"] = t_max_intact;
-  out["energy_j"] = {
-      {"initial_total", E0 * J},
-      {"final_total", final_total * J},
-      {"projectile_kinetic_initial", e0.projectile_kinetic * J},
-      {"projectile_kinetic_final", e.projectile_kinetic * J},
-      {"projectile_rotational_final", e.projectile_rotational * J},
-      {"target_kinetic", (e.target_kinetic + e.target_rotational) * J},
-      {"target_translational", e.target_kinetic * J},
-      {"target_rotational", e.target_rotational * J},
-      {"strain", e.strain() * J},
-      {"bar_strain", e.bar_strain * J},
-      {"rotational_strain", e.rotational_strain * J},
-      {"internal", e.internal * J},
-      {"dissipated", e.dissipated() * J},
-      {"dissipated_damage", e.dissipated_damage * J},
-      {"dissipated_viscous", e.dissipated_viscous * J},
-      {"dissipated_friction", e.dissipated_friction * J},
-      {"relative_error", std::abs(final_total - E0) / E0},
-      {"max_relative_error", std::max(st.max_energy_error, std::abs(final_total - E0) / E0)},
-  };
+  out["energy_j"] = energy_summary(st, e);
+  return out;
+}
+
+// Runs the step loop from the simulation's state (resumed: a checkpoint's), decides the outcome,
+// and writes the outputs: summary.json, history.csv, scenario.resolved.toml. Returns the summary;
+// a failed run throws RunFailure once its outputs, marked incomplete, are written.
+nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, RunState& st, bool resumed) {
+  const auto ticks_at_start = read_cpu_ticks();  // the machine's CPU time, for the steal share
+  const long steps_at_start = sim.steps();  // a resumed run: its phase times count this process only
+  StepLoop loop(s, opt, sim, st, resumed);
+  const std::string failure = loop.run();
+  LoopRecord record = loop.finish();
+  record.cpu = cpu_shares(ticks_at_start, read_cpu_ticks());
+  record.steps = sim.steps() - steps_at_start;
+  const EnergyLedger e = sim.energy();
+  const double v = sim.projectile_axial_velocity();
+  loop.decide_at_end(v, !failure.empty());
+  const nlohmann::json out = summarize(s, sim, st, record, e, v, failure);
   if (!opt.out_dir.empty()) {
     write_file_atomic(opt.out_dir + "/history.csv", st.history);
     write_file_atomic(opt.out_dir + "/scenario.resolved.toml", s.resolved_toml());
