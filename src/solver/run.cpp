@@ -340,6 +340,7 @@ nlohmann::json summarize(const Scenario& s, const Simulation& sim, const RunStat
   out["particles"] = sim.particles.size();
   out["projectile_particles"] = sim.bodies[0].count;
   out["fixed_particles"] = sim.weave.fixed;
+  out["gripped_particles"] = sim.gripped_particles();  // (target.clamp = "friction": the band, free and gripped)
   out["bars"] = sim.bonds.bars();
   out["steps"] = sim.steps();
   // (this process's steps that ended with the next one's first half kick and drift done:
