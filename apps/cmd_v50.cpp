@@ -23,6 +23,7 @@ struct Opts {
   std::vector<std::string> sets;
   double low = 0, high = 0, resolution = 10, v0 = -1;
   int max_runs = 30, threads = 0, replicas = 1;
+  double extend_until_us = 0;
   bool json = false, quiet = false;
 };
 
@@ -38,11 +39,44 @@ std::string interval_text(double low, double high) {
   return "open";
 }
 
+// Runs still in contact at their end time are carried on (weft resume --end-time-us) by one end
+// time more at a time, until each is decided or --extend-until-us is reached.
+void carry_on_undecided(const std::string& exe, std::vector<analysis::RunJob>& jobs, const Opts& o, double step_us,
+                        const analysis::JobPlan& plan) {
+  const auto undecided = [](const analysis::RunJob& j) {
+    return j.exit_code == 0 && j.summary.is_object() && j.summary.value("outcome", "") == "in_contact_at_end";
+  };
+  for (double t = 2 * step_us; t < o.extend_until_us + step_us; t += step_us) {
+    const double end = std::min(t, o.extend_until_us);
+    std::vector<analysis::RunJob> more;
+    std::vector<std::size_t> which;
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+      if (!undecided(jobs[k]) || !(jobs[k].summary.value("end_time_us", 0.0) < end - 1e-9)) continue;
+      analysis::RunJob job;
+      job.out_dir = jobs[k].out_dir;
+      job.args = {"resume", job.out_dir, "--end-time-us", fmt::format("{:.17g}", end), "--threads",
+                  std::to_string(plan.threads)};
+      more.push_back(job);
+      which.push_back(k);
+    }
+    if (more.empty()) return;
+    if (!o.quiet) fmt::print(stderr, "weft v50:   {} still in contact: carried on to {:.1f} us\n", more.size(), end);
+    analysis::run_jobs(exe, more, plan);
+    for (std::size_t m = 0; m < more.size(); ++m) {
+      more[m].wall_seconds += jobs[which[m]].wall_seconds;
+      jobs[which[m]] = more[m];
+    }
+  }
+}
+
 int cmd_v50(const Opts& o) {
   const Scenario base = Scenario::from_file(o.path, o.sets);  // bad input: exit 2 before any run
   if (o.replicas > 1 && base.physics.strength_scatter == "none")
     throw InputError(fmt::format("--replicas {} needs strength scatter: every replica of a deterministic run is the "
                                  "same (--set physics.strength_scatter=weibull)", o.replicas));
+  if (o.extend_until_us > 0 && !(o.extend_until_us > base.run.end_time_us))
+    throw InputError(fmt::format("--extend-until-us {} must be later than the scenario's end time, {} us",
+                                 o.extend_until_us, base.run.end_time_us));
   const std::string out = o.out.empty() ? "runs/" + base.name + "_v50" : o.out;
   const std::string exe = analysis::self_executable();
   const int cores = analysis::available_cores();
@@ -77,11 +111,16 @@ int cmd_v50(const Opts& o) {
         job.args.push_back("--set");
         job.args.push_back(fmt::format("physics.strength_seed={}", static_cast<long long>(base.physics.strength_seed) + k));
       }
+      if (o.extend_until_us > 0) {  // a checkpoint at each multiple of the end time, to carry the run on from
+        job.args.push_back("--set");
+        job.args.push_back(fmt::format("output.checkpoint_interval_us={:.17g}", base.run.end_time_us));
+      }
     }
     if (!o.quiet)
       fmt::print(stderr, "weft v50: speed {} at {:.2f} m/s ({}{})\n", rows.size() / o.replicas + 1, vi,
                  jobs[0].out_dir, o.replicas > 1 ? fmt::format(", {} replicas", o.replicas) : "");
     analysis::run_jobs(exe, jobs, analysis::JobPlan{parallel, threads});
+    if (o.extend_until_us > 0) carry_on_undecided(exe, jobs, o, base.run.end_time_us, analysis::JobPlan{parallel, threads});
     std::vector<double> vr;
     for (const auto& job : jobs) {
       rows.push_back(analysis::sweep_row(job, vi, base.fabric.layers));
@@ -175,6 +214,10 @@ Registered register_v50(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   c->add_option("--max-runs", o->max_runs, "most speeds tried (default 30; each speed is --replicas runs)")
       ->check(CLI::Range(2, 1000));
+  c->add_option("--extend-until-us", o->extend_until_us,
+                 "carry runs still in contact at their end time on (weft resume), one end time more at a time, "
+                 "until decided or this time (us; default: not carried on)")
+      ->check(CLI::PositiveNumber);
   c->add_option("--replicas", o->replicas, "runs per speed, each with its own strength draw (strength seed + k; "
                                            "needs physics.strength_scatter = \"weibull\"; default 1)")
       ->check(CLI::Range(1, 1000));

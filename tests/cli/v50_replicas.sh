@@ -47,6 +47,19 @@ a, b = (json.load(open(p)) for p in sys.argv[1:])
 assert a['residual_velocity_m_s'] == b['residual_velocity_m_s'] and a['outcome'] == b['outcome'], (a['residual_velocity_m_s'], b['residual_velocity_m_s'])
 assert a['failed_particles'] == b['failed_particles']
 PY"
+# --extend-until-us: a run at 40 m/s, still in contact at 30 us, is carried on (weft resume) by 30 us
+# at a time until it stops (at about 83 us).
+"$weft" v50 "$tmp/patch.toml" --low 40 --high 400 --max-runs 2 --threads 1 --quiet --out "$tmp/ext" \
+  --set run.end_time_us=30 --extend-until-us 150 > /dev/null 2>&1; rc=$?
+check "an undecided run carried on until decided (exit $rc)" "python3 - '$tmp/ext/v50.json' <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+low = [r for r in j['runs'] if r['vi_m_s'] == 40][0]
+assert low['outcome'] == 'stopped', low['outcome']
+assert j['bracketed'], j['status']
+PY"
+"$weft" v50 "$tmp/patch.toml" --extend-until-us 10 --set run.end_time_us=30 --out "$tmp/bad" --quiet > /dev/null 2> "$tmp/err"; rc=$?
+check "--extend-until-us before the end time: exit 2 (got $rc)" "[ $rc -eq 2 ] && grep -q 'must be later' $tmp/err"
 sed -i 's/strength_scatter = "weibull"/strength_scatter = "none"/' "$tmp/patch.toml"
 "$weft" v50 "$tmp/patch.toml" --replicas 3 --out "$tmp/none" --quiet > /dev/null 2> "$tmp/err"; rc=$?
 check "replicas without scatter: exit 2, one line (got $rc: $(cat $tmp/err))" \
