@@ -39,36 +39,6 @@ std::string interval_text(double low, double high) {
   return "open";
 }
 
-// Runs still in contact at their end time are carried on (weft resume --end-time-us) by one end
-// time more at a time, until each is decided or --extend-until-us is reached.
-void carry_on_undecided(const std::string& exe, std::vector<analysis::RunJob>& jobs, const Opts& o, double step_us,
-                        const analysis::JobPlan& plan) {
-  const auto undecided = [](const analysis::RunJob& j) {
-    return j.exit_code == 0 && j.summary.is_object() && j.summary.value("outcome", "") == "in_contact_at_end";
-  };
-  for (double t = 2 * step_us; t < o.extend_until_us + step_us; t += step_us) {
-    const double end = std::min(t, o.extend_until_us);
-    std::vector<analysis::RunJob> more;
-    std::vector<std::size_t> which;
-    for (std::size_t k = 0; k < jobs.size(); ++k) {
-      if (!undecided(jobs[k]) || !(jobs[k].summary.value("end_time_us", 0.0) < end - 1e-9)) continue;
-      analysis::RunJob job;
-      job.out_dir = jobs[k].out_dir;
-      job.args = {"resume", job.out_dir, "--end-time-us", fmt::format("{:.17g}", end), "--threads",
-                  std::to_string(plan.threads)};
-      more.push_back(job);
-      which.push_back(k);
-    }
-    if (more.empty()) return;
-    if (!o.quiet) fmt::print(stderr, "weft v50:   {} still in contact: carried on to {:.1f} us\n", more.size(), end);
-    analysis::run_jobs(exe, more, plan);
-    for (std::size_t m = 0; m < more.size(); ++m) {
-      more[m].wall_seconds += jobs[which[m]].wall_seconds;
-      jobs[which[m]] = more[m];
-    }
-  }
-}
-
 int cmd_v50(const Opts& o) {
   const Scenario base = Scenario::from_file(o.path, o.sets);  // bad input: exit 2 before any run
   if (o.replicas > 1 && base.physics.strength_scatter == "none")
@@ -120,7 +90,13 @@ int cmd_v50(const Opts& o) {
       fmt::print(stderr, "weft v50: speed {} at {:.2f} m/s ({}{})\n", rows.size() / o.replicas + 1, vi,
                  jobs[0].out_dir, o.replicas > 1 ? fmt::format(", {} replicas", o.replicas) : "");
     analysis::run_jobs(exe, jobs, analysis::JobPlan{parallel, threads});
-    if (o.extend_until_us > 0) carry_on_undecided(exe, jobs, o, base.run.end_time_us, analysis::JobPlan{parallel, threads});
+    if (o.extend_until_us > 0)  // one end time further at a time (each run checkpoints at its multiples)
+      analysis::carry_on_undecided(exe, jobs, base.run.end_time_us, o.extend_until_us, analysis::JobPlan{parallel, threads},
+                                   [&](std::size_t count, double end) {
+                                     if (!o.quiet)
+                                       fmt::print(stderr, "weft v50:   {} still in contact: carried on to {:.1f} us\n",
+                                                  count, end);
+                                   });
     std::vector<double> vr;
     for (const auto& job : jobs) {
       rows.push_back(analysis::sweep_row(job, vi, base.fabric.layers));

@@ -23,7 +23,7 @@ struct Opts {
   std::vector<double> speeds;
   std::vector<std::string> overrides;
   int max_cases = 0, jobs = 0, threads = 0;
-  double end_time_us = 0;
+  double end_time_us = 0, extend_until_us = 0;
   bool reuse = false, dry_run = false, quiet = false, json = false, allow_coarse_yarns = false;
   std::string command;
 };
@@ -87,7 +87,7 @@ int cmd_validate(const Opts& o) {
                                  o.threads > 0 ? std::optional<int>(o.threads) : std::nullopt);
   make_directories(o.out);
   const auto t0 = std::chrono::steady_clock::now();
-  run_validation_cases(self_executable(), cases, o.out, plan, o.reuse, o.quiet);
+  run_validation_cases(self_executable(), cases, o.out, plan, o.reuse, o.quiet, o.extend_until_us);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const auto errors = suite_errors(data, cases);
@@ -155,6 +155,10 @@ Registered register_validate(CLI::App& app) {
   c->add_option("--speeds", o->speeds, "only these impact speeds (m/s), comma separated")->delimiter(',');
   c->add_option("--treatment", o->treatment, "only neat or stf fabric")->check(CLI::IsMember({"neat", "stf"}));
   c->add_option("--max-cases", o->max_cases, "at most N cases (the first in order)")->check(CLI::PositiveNumber);
+  c->add_option("--extend-until-us", o->extend_until_us,
+                 "carry cases still in contact at their end time on (weft resume), 50 us at a time, until decided or "
+                 "this time (us; default: not carried on)")
+      ->check(CLI::PositiveNumber);
   c->add_option("--end-time-us", o->end_time_us, "end time of every run (overrides the resolution's)")
       ->check(CLI::PositiveNumber);
   c->add_option("--jobs", o->jobs, "simulations at once (default: min(cases, cores))")->check(CLI::PositiveNumber);
@@ -176,6 +180,7 @@ Registered register_validate(CLI::App& app) {
             if (!o->treatment.empty()) cmd += " --treatment " + o->treatment;
             if (o->max_cases > 0) cmd += fmt::format(" --max-cases {}", o->max_cases);
             if (o->end_time_us > 0) cmd += fmt::format(" --end-time-us {}", o->end_time_us);
+            if (o->extend_until_us > 0) cmd += fmt::format(" --extend-until-us {}", o->extend_until_us);
             if (o->jobs > 0) cmd += fmt::format(" --jobs {}", o->jobs);
             if (o->threads > 0) cmd += fmt::format(" --threads {}", o->threads);
             for (const auto& s : o->overrides) cmd += " --set " + s;

@@ -210,4 +210,35 @@ void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, const JobPlan& 
   }
 }
 
+void carry_on_undecided(const std::string& exe, std::vector<RunJob>& jobs, double step_us, double until_us,
+                        const JobPlan& plan, const std::function<void(std::size_t, double)>& on_round) {
+  const auto undecided = [](const RunJob& j) {
+    return j.exit_code == 0 && j.summary.is_object() && j.summary.value("outcome", "") == "in_contact_at_end";
+  };
+  if (!(step_us > 0)) return;
+  for (;;) {
+    std::vector<RunJob> more;
+    std::vector<std::size_t> which;
+    double end = 0;
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+      const double at = jobs[k].summary.is_object() ? jobs[k].summary.value("end_time_us", 0.0) : 0.0;
+      if (!undecided(jobs[k]) || !(at < until_us - 1e-9)) continue;
+      RunJob job;
+      job.out_dir = jobs[k].out_dir;
+      end = std::min(at + step_us, until_us);
+      job.args = {"resume", job.out_dir, "--end-time-us", fmt::format("{:.17g}", end), "--threads",
+                  std::to_string(plan.threads)};
+      more.push_back(std::move(job));
+      which.push_back(k);
+    }
+    if (more.empty()) return;
+    if (on_round) on_round(more.size(), end);
+    run_jobs(exe, more, plan);
+    for (std::size_t m = 0; m < more.size(); ++m) {
+      more[m].wall_seconds += jobs[which[m]].wall_seconds;
+      jobs[which[m]] = std::move(more[m]);
+    }
+  }
+}
+
 }  // namespace weft::analysis

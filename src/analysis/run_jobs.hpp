@@ -60,4 +60,12 @@ void run_jobs(const std::string& exe, std::vector<RunJob>& jobs, const JobPlan& 
               const std::function<void(const RunJob&)>& on_start = {},
               const std::function<void(const RunJob&)>& on_done = {});
 
+// Carries the runs still in contact at their end time on (`weft resume DIR --end-time-us`),
+// `step_us` further at a time, until each is decided or has reached `until_us`; a resumed run's
+// result replaces its job's (wall times add up). Each run must have written a checkpoint at its
+// end time (a checkpoint interval that divides it). on_round(count, end) is called before each
+// round of resumes.
+void carry_on_undecided(const std::string& exe, std::vector<RunJob>& jobs, double step_us, double until_us,
+                        const JobPlan& plan, const std::function<void(std::size_t, double)>& on_round = {});
+
 }  // namespace weft::analysis

@@ -318,7 +318,7 @@ bool case_available(const ValidationCase& c, std::string* why) {
 }
 
 void run_validation_cases(const std::string& exe, std::vector<ValidationCase>& cases, const std::string& out_dir,
-                          const JobPlan& plan, bool reuse, bool quiet) {
+                          const JobPlan& plan, bool reuse, bool quiet, double extend_until_us) {
   std::vector<RunJob> jobs;
   std::vector<std::size_t> job_case;
   for (std::size_t i = 0; i < cases.size(); ++i) {
@@ -380,6 +380,23 @@ void run_validation_cases(const std::string& exe, std::vector<ValidationCase>& c
       fmt::print(stderr, "weft validate: [{}/{}] {}: failed ({})\n", done, jobs.size(), j.out_dir, j.message);
   };
   run_jobs(exe, jobs, plan, on_start, on_done);
+  if (extend_until_us > 0) {
+    // Cases still in contact, run now or reused, are carried on until decided (or the limit).
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      if (cases[i].status != "reused" || cases[i].outcome != "in_contact_at_end") continue;
+      RunJob j;
+      j.out_dir = cases[i].run_dir;
+      j.exit_code = 0;
+      j.summary = nlohmann::json::parse(read_text(fs::path(j.out_dir) / "summary.json"));
+      j.wall_seconds = cases[i].wall_seconds;
+      jobs.push_back(std::move(j));
+      job_case.push_back(i);
+    }
+    carry_on_undecided(exe, jobs, kValidationExtendUs, extend_until_us, plan, [&](std::size_t count, double end) {
+      if (!quiet) fmt::print(stderr, "weft validate: {} case{} still in contact: carried on to {:.0f} us\n", count,
+                             count == 1 ? "" : "s", end);
+    });
+  }
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     ValidationCase& c = cases[job_case[k]];
     const RunJob& j = jobs[k];

@@ -68,6 +68,9 @@ ReferenceData load_reference_data(const std::string& dir);
 
 // Checkpoint interval of every validation run (us of simulated time).
 inline constexpr double kValidationCheckpointUs = 10.0;
+// How far a case still in contact is carried on at a time under --extend-until-us (a multiple of
+// the checkpoint interval, so each resumed run ends on a checkpoint).
+inline constexpr double kValidationExtendUs = 50.0;
 
 struct ValidationResolution {
   std::string name;             // "coarse" | "full"
@@ -133,7 +136,8 @@ bool case_available(const ValidationCase& c, std::string* why = nullptr);
 // and fills in the results. With `reuse`, a case whose folder already holds a complete
 // summary.json made from the same scenario.toml is not run again.
 void run_validation_cases(const std::string& exe, std::vector<ValidationCase>& cases, const std::string& out_dir,
-                          const JobPlan& plan, bool reuse, bool quiet);
+                          const JobPlan& plan, bool reuse, bool quiet,
+                          double extend_until_us = 0);
 
 // ------------------------------------------------------------------------------------------
 // Report
