@@ -4,7 +4,7 @@
 namespace weft {
 
 // Small value types for geometry and per-pair math. Bulk particle data is stored as
-// structure-of-arrays (solver/particle_state.hpp); these are only for local arithmetic.
+// structure-of-arrays (state/particle_state.hpp); these are only for local arithmetic.
 struct Vec3 {
   double x = 0, y = 0, z = 0;
   constexpr Vec3() = default;

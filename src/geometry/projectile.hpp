@@ -7,8 +7,8 @@
 
 #include "geometry/projectile_solid.hpp"
 #include "materials/material.hpp"
-#include "solver/particle_state.hpp"
-#include "solver/rigid_body.hpp"
+#include "state/particle_state.hpp"
+#include "state/rigid_body.hpp"
 
 namespace weft {
 

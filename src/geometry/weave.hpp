@@ -8,9 +8,9 @@
 // then shorter and a bar joins only particles that are both modelled.
 #include "geometry/fixture.hpp"
 #include "geometry/woven_geometry.hpp"
-#include "interactions/bond_table.hpp"
+#include "state/bond_table.hpp"
 #include "materials/material.hpp"
-#include "solver/particle_state.hpp"
+#include "state/particle_state.hpp"
 
 namespace weft {
 

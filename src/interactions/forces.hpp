@@ -10,13 +10,13 @@
 #include <memory>
 #include <vector>
 
-#include "interactions/bond_table.hpp"
+#include "state/bond_table.hpp"
 #include "interactions/neighbor_list.hpp"
 #include "materials/failure.hpp"
 #include "materials/friction.hpp"
 #include "materials/material.hpp"
 #include "materials/rotational_penalty.hpp"
-#include "solver/particle_state.hpp"
+#include "state/particle_state.hpp"
 
 namespace weft {
 

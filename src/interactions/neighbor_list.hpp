@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "core/thread_split.hpp"
-#include "interactions/bond_table.hpp"
-#include "solver/particle_state.hpp"
+#include "state/bond_table.hpp"
+#include "state/particle_state.hpp"
 
 namespace weft {
 

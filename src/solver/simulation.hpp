@@ -10,7 +10,7 @@
 #include "geometry/fixture.hpp"
 #include "geometry/weave.hpp"
 #include "geometry/woven_geometry.hpp"
-#include "interactions/bond_table.hpp"
+#include "state/bond_table.hpp"
 #include "interactions/forces.hpp"
 #include "materials/clamp_grip.hpp"
 #include "materials/strength_scatter.hpp"
@@ -22,8 +22,8 @@
 #include "materials/material.hpp"
 #include "materials/rotational_penalty.hpp"
 #include "solver/energy_ledger.hpp"
-#include "solver/particle_state.hpp"
-#include "solver/rigid_body.hpp"
+#include "state/particle_state.hpp"
+#include "state/rigid_body.hpp"
 
 namespace weft {
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 
 #include "core/vec3.hpp"
-#include "solver/particle_state.hpp"
+#include "state/particle_state.hpp"
 
 namespace weft::test {
 

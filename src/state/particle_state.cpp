@@ -1,4 +1,4 @@
-#include "solver/particle_state.hpp"
+#include "state/particle_state.hpp"
 
 #include "core/units.hpp"
 

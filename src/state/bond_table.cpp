@@ -1,4 +1,4 @@
-#include "interactions/bond_table.hpp"
+#include "state/bond_table.hpp"
 
 #include <algorithm>
 #include <numeric>
