@@ -17,7 +17,7 @@ using nlohmann::json;
 namespace {
 int cmd_fabric(const std::string& scenario, const std::string& preset, bool as_json) {
   Scenario s;
-  if (!scenario.empty()) s = Scenario::from_file(scenario);
+  if (!scenario.empty()) s = scenario_from_file(scenario);
   else { s.fabric.spec = fabric_preset(preset.empty() ? "style706" : preset); s.fabric.preset = preset.empty() ? "style706" : preset; }
   const WovenGeometry g = WovenGeometry::derive(s.fabric.spec, s.fabric.multilayer_as_one, s.fabric.yarn_scale);
   const Material k = kevlar_km2();

@@ -8,7 +8,7 @@
 #include "analysis/outcome_fit.hpp"
 #include "analysis/residual_velocity_fit.hpp"
 #include "commands.hpp"
-#include "io/scenario.hpp"
+#include "core/input_error.hpp"
 
 namespace weft::cli {
 

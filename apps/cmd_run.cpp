@@ -17,7 +17,7 @@ using nlohmann::json;
 namespace {
 int cmd_run(const std::string& path, const std::string& out, int threads, const std::vector<std::string>& sets,
             bool quiet, bool as_json) {
-  const Scenario s = Scenario::from_file(path, sets);
+  const Scenario s = scenario_from_file(path, sets);
   RunOptions opt;
   opt.out_dir = out.empty() ? "runs/" + s.name : out;
   opt.threads = threads;

@@ -29,7 +29,7 @@ int cmd_sweep(const Opts& o) {
   so.overrides = o.sets;
   so.quiet = o.quiet;
   if (o.out.empty()) {
-    const Scenario s = Scenario::from_file(o.path, o.sets);
+    const Scenario s = scenario_from_file(o.path, o.sets);
     so.out_dir = "runs/" + s.name + "_sweep";
   } else {
     so.out_dir = o.out;

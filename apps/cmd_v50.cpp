@@ -39,7 +39,7 @@ std::string interval_text(double low, double high) {
 }
 
 int cmd_v50(const Opts& o) {
-  const Scenario base = Scenario::from_file(o.path, o.sets);  // bad input: exit 2 before any run
+  const Scenario base = scenario_from_file(o.path, o.sets);  // bad input: exit 2 before any run
   if (o.replicas > 1 && base.physics.strength_scatter == "none")
     throw InputError(fmt::format("--replicas {} needs strength scatter: every replica of a deterministic run is the "
                                  "same (--set physics.strength_scatter=weibull)", o.replicas));
@@ -63,7 +63,7 @@ int cmd_v50(const Opts& o) {
   const auto residuals = [&](double vi) -> std::vector<double> {
     std::vector<std::string> sets = o.sets;
     sets.push_back(fmt::format("projectile.velocity_m_s={:.17g}", vi));
-    Scenario::from_file(o.path, sets);  // the speed itself may be out of range: exit 2
+    scenario_from_file(o.path, sets);  // the speed itself may be out of range: exit 2
     std::vector<analysis::RunJob> jobs(static_cast<std::size_t>(o.replicas));
     for (int k = 0; k < o.replicas; ++k) {
       auto& job = jobs[static_cast<std::size_t>(k)];

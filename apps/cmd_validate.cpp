@@ -9,8 +9,8 @@
 #include "analysis/run_jobs.hpp"
 #include "analysis/validation.hpp"
 #include "commands.hpp"
+#include "core/input_error.hpp"
 #include "io/output_files.hpp"
-#include "io/scenario.hpp"
 
 namespace weft::cli {
 

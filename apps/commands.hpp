@@ -26,7 +26,7 @@ Registered register_v50(CLI::App& app);
 Registered register_validate(CLI::App& app);
 
 // --threads N: a whole number from `lowest` (0 where 0 means "all cores" or "the run's own") to
-// kMaxThreads (io/scenario.hpp), as one sentence where it is not.
+// kMaxThreads (spec/scenario.hpp), as one sentence where it is not.
 CLI::Validator thread_count(int lowest);
 
 // The result of a run (summary.json) for people: outcome, cost, where the outputs are, and what to

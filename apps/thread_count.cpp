@@ -6,7 +6,7 @@
 #include <system_error>
 
 #include "commands.hpp"
-#include "io/scenario.hpp"
+#include "spec/scenario.hpp"
 
 namespace weft::cli {
 CLI::Validator thread_count(int lowest) {

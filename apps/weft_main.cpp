@@ -8,8 +8,8 @@
 
 #include "commands.hpp"
 #include "core/build_info.hpp"
+#include "core/input_error.hpp"
 #include "huge_pages.hpp"
-#include "io/scenario.hpp"
 #include "solver/simulation.hpp"
 
 int main(int argc, char** argv) {

@@ -10,7 +10,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
-    weft::Scenario::from_string(std::string(reinterpret_cast<const char*>(data), size), "fuzz.toml");
+    weft::scenario_from_string(std::string(reinterpret_cast<const char*>(data), size), "fuzz.toml");
   } catch (const weft::InputError&) {
   }
   return 0;

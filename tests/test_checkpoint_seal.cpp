@@ -74,18 +74,18 @@ TEST(CheckpointSeal, TheScenarioIsReadOnItsOwn) {
 }
 
 TEST(ResolvedScenario, TheFirstDifferingValueIsNamed) {
-  const std::string a = weft::Scenario{}.resolved_toml();
+  const std::string a = weft::resolved_toml(weft::Scenario{});
   EXPECT_TRUE(weft::resolved_difference(a, "a", a, "b").key.empty());
   weft::Scenario s;
   s.physics.friction_coefficient = 0.4;
   s.run.end_time_us = 250;
-  const std::string b = s.resolved_toml();
+  const std::string b = resolved_toml(s);
   const weft::ScenarioDifference d = weft::resolved_difference(b, "b", a, "a", {"run.end_time_us"});
   EXPECT_EQ(d.key, "physics.friction_coefficient");
   EXPECT_EQ(d.second.substr(0, 4), "0.23");
   EXPECT_EQ(weft::resolved_difference(b, "b", a, "a").key, "physics.friction_coefficient");  // sorted keys
   s.physics.friction_coefficient = 0.23;
-  EXPECT_TRUE(weft::resolved_difference(s.resolved_toml(), "s", a, "a", {"run.end_time_us"}).key.empty());
-  EXPECT_EQ(weft::resolved_difference(s.resolved_toml(), "s", a, "a").key, "run.end_time_us");
+  EXPECT_TRUE(weft::resolved_difference(resolved_toml(s), "s", a, "a", {"run.end_time_us"}).key.empty());
+  EXPECT_EQ(weft::resolved_difference(resolved_toml(s), "s", a, "a").key, "run.end_time_us");
   EXPECT_THROW(weft::resolved_difference("[physics", "x.toml", a, "a"), weft::InputError);
 }

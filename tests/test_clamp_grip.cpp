@@ -50,7 +50,7 @@ struct SlidingSheet {
     sim.recompute();
   }
   static Scenario scenario(double pressure_mpa, bool all_gripped) {
-    Scenario s = Scenario::from_string(test::test_patch_toml("grip"), "grip.toml");
+    Scenario s = scenario_from_string(test::test_patch_toml("grip"), "grip.toml");
     if (all_gripped) {  // a free span of a sliver: the band is nearly all the patch
       s.target.span_cm = 0.02;
       s.target.clamp_width_cm = 0.6;

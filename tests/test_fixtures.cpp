@@ -174,7 +174,7 @@ TEST(Layers, StackStartsWithoutOverlapBetweenLayers) {
 
 TEST(Layers, StackKeepsTheLayersApartUnderPressure) {
   // A 2-layer patch pressed by a rigid flat projectile at low speed (no failure).
-  Scenario s = Scenario::from_string(R"(
+  Scenario s = scenario_from_string(R"(
 name = "press"
 [fabric]
 layers = 2
@@ -260,7 +260,7 @@ TEST(Layers, MultilayerAsOneFollowsSection573) {
 }
 
 TEST(Layers, SummaryReportsTheModelledLayers) {
-  Scenario s = Scenario::from_string(R"(
+  Scenario s = scenario_from_string(R"(
 [fabric]
 layers = 2
 multilayer_as_one = 3
@@ -290,7 +290,7 @@ TEST(Layers, EveryProjectileAndFixtureRuns) {
       {"steel_disk", "fixture = \"clamped_circle\"\ndiameter_cm = 4.1"},
   };
   for (const auto& [projectile, target] : cases) {
-    Scenario s = Scenario::from_string("[fabric]\nlayers = 2\nmultilayer_as_one = 3\n[projectile]\npreset = \"" + projectile +
+    Scenario s = scenario_from_string("[fabric]\nlayers = 2\nmultilayer_as_one = 3\n[projectile]\npreset = \"" + projectile +
                                            "\"\nspin = true\n[target]\n" + target + "\n[run]\nend_time_us = 0.1\n",
                                        "every.toml");
     RunOptions o;

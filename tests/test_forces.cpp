@@ -507,7 +507,7 @@ TEST(NeighborList, NoPairComesIntoReachUnlistedBetweenBuilds) {
 // particle's row holds its own values, and particles with the same values share one row.
 TEST(ContactTypes, EachParticleReadsItsOwnConstantsAndEqualOnesShareARow) {
   // the small impact patch: fabric, some of it clamped, and a rigid projectile
-  Simulation sim(Scenario::from_string(test::test_patch_toml("types"), "types.toml"));
+  Simulation sim(scenario_from_string(test::test_patch_toml("types"), "types.toml"));
   const auto& p = sim.particles;
   const auto& s = sim.scratch;
   ASSERT_EQ(s.contact_type.size(), p.size());
@@ -716,7 +716,7 @@ std::vector<std::size_t> pull_warp_yarn(Simulation& sim, double e) {
 // negative. (With the pair bars, which carry no strain here, in the average, a particle with two
 // chain bars and one pair bar would see 2/3 of the yarn's strain: 0.8 eps_f at 1.2 eps_f.)
 TEST(FailureAverage, AYarnPulledAlongItsAxisFailsAboveTheFailureStrainOnly) {
-  Scenario s = Scenario::from_string(test::test_patch_toml("yarn_pull"), "yarn_pull.toml");
+  Scenario s = scenario_from_string(test::test_patch_toml("yarn_pull"), "yarn_pull.toml");
   ASSERT_TRUE(s.fabric.pair_bars);
   s.physics.rate_dependent_failure = false;  // the failure strain stays eps_f0
   s.physics.melt_failure = false;
@@ -776,7 +776,7 @@ TEST(FailureAverage, CountsChainBarsOnlyAndTheirStrainInTensionOnly) {
 // failure strain, w_i eps_f: a yarn pulled to 0.9 eps_f fails exactly at its particles whose
 // factor is below 0.9, and at no other.
 TEST(FailureAverage, WithStrengthScatterAYarnFailsWhereItsFactorIsBelowItsStrain) {
-  Scenario s = Scenario::from_string(test::test_patch_toml("yarn_pull"), "yarn_pull.toml");
+  Scenario s = scenario_from_string(test::test_patch_toml("yarn_pull"), "yarn_pull.toml");
   s.physics.rate_dependent_failure = false;
   s.physics.melt_failure = false;
   s.physics.strength_scatter = "weibull";

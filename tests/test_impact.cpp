@@ -17,7 +17,7 @@ namespace {
 Scenario small_patch(double v_m_s, double end_us, std::vector<std::string> sets = {}) {
   sets.push_back("projectile.velocity_m_s=" + std::to_string(v_m_s));
   sets.push_back("run.end_time_us=" + std::to_string(end_us));
-  Scenario s = Scenario::from_string(test::test_patch_toml("test_patch") + R"(shape = "flat_cylinder"
+  Scenario s = scenario_from_string(test::test_patch_toml("test_patch") + R"(shape = "flat_cylinder"
 [output]
 history_interval_us = 1.0
 )", "test_patch.toml", sets);

@@ -18,11 +18,11 @@ namespace {
 constexpr double pi = 3.14159265358979323846;
 
 Scenario scenario(const std::string& text, const std::vector<std::string>& sets = {}) {
-  return Scenario::from_string(text, "p.toml", sets);
+  return scenario_from_string(text, "p.toml", sets);
 }
 std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
   try {
-    Scenario::from_string(text, "p.toml", sets);
+    scenario_from_string(text, "p.toml", sets);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -333,8 +333,8 @@ TEST(Projectiles, ScenarioChecks) {
   // A twist alone switches spin on; the resolved scenario round-trips.
   const Scenario t = scenario("[projectile]\nspin_turns_per_cm = 0.05\n");
   EXPECT_TRUE(t.projectile.spin);
-  const Scenario r = Scenario::from_string(t.resolved_toml(), "r.toml");
-  EXPECT_EQ(r.resolved_toml(), t.resolved_toml());
+  const Scenario r = scenario_from_string(resolved_toml(t), "r.toml");
+  EXPECT_EQ(resolved_toml(r), resolved_toml(t));
   EXPECT_DOUBLE_EQ(r.projectile.spin_turns_per_cm, 0.05);
   // Presets make the examples short.
   const Scenario d = scenario("[projectile]\npreset = \"steel_disk\"\n[target]\nfixture = \"clamped_circle\"\ndiameter_cm = 20.32\n");

@@ -51,7 +51,7 @@ class Render : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = (fs::temp_directory_path() / ("weft_render_" + std::to_string(getpid()))).string();
     fs::remove_all(dir_);
-    const Scenario s = Scenario::from_string(test::test_patch_toml("render_patch") + R"(velocity_m_s = 600
+    const Scenario s = scenario_from_string(test::test_patch_toml("render_patch") + R"(velocity_m_s = 600
 [run]
 end_time_us = 1.0
 [output]

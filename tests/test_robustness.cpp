@@ -14,7 +14,7 @@ using namespace weft;
 
 namespace {
 Scenario tiny() {
-  return Scenario::from_string(R"(
+  return scenario_from_string(R"(
 name = "tiny"
 [target]
 width_cm = 0.8
@@ -123,7 +123,7 @@ TEST(ScenarioFuzz, RandomMutationsParseOrRaiseInputError) {
       }
     }
     try {
-      Scenario::from_string(s, "fuzz.toml");
+      scenario_from_string(s, "fuzz.toml");
       ++parsed;
     } catch (const InputError&) {
       ++rejected;

@@ -11,7 +11,7 @@ using namespace weft;
 namespace {
 std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
   try {
-    Scenario::from_string(text, "s.toml", sets);
+    scenario_from_string(text, "s.toml", sets);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -20,7 +20,7 @@ std::string error_of(const std::string& text, const std::vector<std::string>& se
 }  // namespace
 
 TEST(Scenario, DefaultsAreTheReferenceCase) {
-  const Scenario s = Scenario::from_string("", "s.toml");
+  const Scenario s = scenario_from_string("", "s.toml");
   EXPECT_EQ(s.fabric.layers, 1);
   EXPECT_EQ(s.target.fixture, "strip_two_fixed_two_free");
   EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, 300);
@@ -32,15 +32,15 @@ TEST(Scenario, DefaultsAreTheReferenceCase) {
 }
 
 TEST(Scenario, ResolvedScenarioRoundTrips) {
-  const Scenario s = Scenario::from_string("[projectile]\nvelocity_m_s = 250\n", "s.toml", {"fabric.layers=2"});
-  const Scenario r = Scenario::from_string(s.resolved_toml(), "resolved.toml");
+  const Scenario s = scenario_from_string("[projectile]\nvelocity_m_s = 250\n", "s.toml", {"fabric.layers=2"});
+  const Scenario r = scenario_from_string(resolved_toml(s), "resolved.toml");
   EXPECT_EQ(r.fabric.layers, 2);
   EXPECT_DOUBLE_EQ(r.projectile.velocity_m_s, 250);
-  EXPECT_EQ(r.resolved_toml(), s.resolved_toml());
+  EXPECT_EQ(resolved_toml(r), resolved_toml(s));
 }
 
 TEST(Scenario, PresetsFillDimensions) {
-  const Scenario s = Scenario::from_string("[projectile]\npreset = \"al_cylinder\"\n[target]\nfixture = \"strip_two_clamped_two_free\"\n", "s.toml");
+  const Scenario s = scenario_from_string("[projectile]\npreset = \"al_cylinder\"\n[target]\nfixture = \"strip_two_clamped_two_free\"\n", "s.toml");
   EXPECT_DOUBLE_EQ(s.projectile.mass_g, 8.69);
   EXPECT_DOUBLE_EQ(s.projectile.length_cm, 2.54);
   EXPECT_EQ(s.projectile.material, "al_6061_t6");
@@ -75,31 +75,31 @@ TEST(Scenario, BadInputNamesFileLineAndKey) {
 }
 
 TEST(Scenario, OverridesApply) {
-  const Scenario s = Scenario::from_string("", "s.toml", {"projectile.velocity_m_s=420", "target.fixture=clamped_circle"});
+  const Scenario s = scenario_from_string("", "s.toml", {"projectile.velocity_m_s=420", "target.fixture=clamped_circle"});
   EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, 420);
   EXPECT_EQ(s.target.fixture, "clamped_circle");
 }
 
 TEST(Scenario, TheFrictionLawBringsItsOwnDefaultsAndExplicitKeysWin) {
-  const Scenario c = Scenario::from_string("", "s.toml");
+  const Scenario c = scenario_from_string("", "s.toml");
   EXPECT_EQ(c.physics.friction_law, "coulomb");
   EXPECT_DOUBLE_EQ(c.physics.friction_coefficient, 0.23);
   EXPECT_EQ(c.physics.friction_stick_mass, "effective");
   EXPECT_EQ(c.physics.friction_stress_mpa, 0.0);
   // the reference law: no coefficient, eq 5.35's stick mass
-  const Scenario r = Scenario::from_string("[physics]\nfriction_law = \"reference\"\n", "s.toml");
+  const Scenario r = scenario_from_string("[physics]\nfriction_law = \"reference\"\n", "s.toml");
   EXPECT_EQ(r.physics.friction_coefficient, 0.0);
   EXPECT_EQ(r.physics.friction_stick_mass, "minimum");
-  const Scenario e = Scenario::from_string("", "s.toml", {"physics.friction_law=reference",
+  const Scenario e = scenario_from_string("", "s.toml", {"physics.friction_law=reference",
       "physics.friction_stick_mass=effective", "physics.friction_stress_mpa=20", "physics.friction_coefficient=0"});
   EXPECT_EQ(e.physics.friction_stick_mass, "effective");
   EXPECT_DOUBLE_EQ(e.physics.friction_stress_mpa, 20.0);
   // each resolved value is in scenario.resolved.toml, which reads back to the same scenario
-  const std::string t = e.resolved_toml();
+  const std::string t = resolved_toml(e);
   for (const char* key : {"friction_law = 'reference'", "friction_stress_mpa = 20", "friction_coefficient = 0",
                           "friction_stick_mass = 'effective'"})
     EXPECT_NE(t.find(key), std::string::npos) << key << "\n" << t;
-  EXPECT_EQ(Scenario::from_string(t, "resolved.toml").resolved_toml(), t);
+  EXPECT_EQ(resolved_toml(scenario_from_string(t, "resolved.toml")), t);
   // a coefficient with the reference law is a contradiction; bad values name their key
   std::string err = error_of("[physics]\nfriction_law = \"reference\"\nfriction_coefficient = 0.2\n");
   EXPECT_NE(err.find("s.toml:3"), std::string::npos) << err;
@@ -112,23 +112,23 @@ TEST(Scenario, TheFrictionLawBringsItsOwnDefaultsAndExplicitKeysWin) {
 // it (docs/physics.md "Model presets"); keys given explicitly win, and scenario.resolved.toml
 // shows each resolved value.
 TEST(Scenario, TheModelPresetSetsTheReferencesChoicesAndExplicitKeysWin) {
-  const Scenario w = Scenario::from_string("", "s.toml");
+  const Scenario w = scenario_from_string("", "s.toml");
   EXPECT_EQ(w.physics.model, "weft");
   EXPECT_EQ(w.fabric.spec.mass_model, "areal_density");
   EXPECT_EQ(w.physics.friction_law, "coulomb");
-  const Scenario r = Scenario::from_string("[physics]\nmodel = \"reference\"\n", "s.toml");
+  const Scenario r = scenario_from_string("[physics]\nmodel = \"reference\"\n", "s.toml");
   EXPECT_EQ(r.fabric.spec.mass_model, "ellipsoid");
   EXPECT_EQ(r.physics.friction_law, "reference");
   EXPECT_EQ(r.physics.friction_coefficient, 0.0);
   EXPECT_EQ(r.physics.friction_stick_mass, "minimum");
   EXPECT_EQ(r.physics.friction_stress_mpa, 0.0);  // no friction on neat fabric
-  const std::string t = r.resolved_toml();
+  const std::string t = resolved_toml(r);
   for (const char* key : {"model = 'reference'", "mass_model = 'ellipsoid'", "friction_law = 'reference'",
                           "friction_coefficient = 0", "friction_stick_mass = 'minimum'", "friction_stress_mpa = 0"})
     EXPECT_NE(t.find(key), std::string::npos) << key << "\n" << t;
-  EXPECT_EQ(Scenario::from_string(t, "resolved.toml").resolved_toml(), t);
+  EXPECT_EQ(resolved_toml(scenario_from_string(t, "resolved.toml")), t);
   // explicit keys win, in either table and from the command line
-  const Scenario o = Scenario::from_string("[fabric]\nmass_model = \"areal_density\"\n[physics]\nmodel = \"reference\"\n",
+  const Scenario o = scenario_from_string("[fabric]\nmass_model = \"areal_density\"\n[physics]\nmodel = \"reference\"\n",
                                            "s.toml", {"physics.friction_law=coulomb", "fabric.yarn_scale=2"});
   EXPECT_EQ(o.fabric.spec.mass_model, "areal_density");
   EXPECT_EQ(o.physics.friction_law, "coulomb");
@@ -148,13 +148,13 @@ TEST(ScenarioFile, AnEmptyFileIsRefused) {
   for (const char* text : {"", "\n\n", "# only a comment\n   \n"}) {
     std::ofstream(p) << text;
     try {
-      Scenario::from_file(p.string());
+      scenario_from_file(p.string());
       ADD_FAILURE() << "an empty scenario file was accepted";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("the scenario file is empty"), std::string::npos) << e.what();
     }
   }
   std::ofstream(p) << "# a comment\n[run]\nend_time_us = 5\n";
-  EXPECT_EQ(Scenario::from_file(p.string()).run.end_time_us, 5);
+  EXPECT_EQ(scenario_from_file(p.string()).run.end_time_us, 5);
   std::filesystem::remove(p);
 }

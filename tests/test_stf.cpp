@@ -226,8 +226,8 @@ mass_g = 0.02
 diameter_cm = 0.15
 velocity_m_s = 200
 )";
-  const Scenario neat = Scenario::from_string(text, "s.toml");
-  const Scenario stf = Scenario::from_string(text, "s.toml", {"fabric.treatment=stf"});
+  const Scenario neat = scenario_from_string(text, "s.toml");
+  const Scenario stf = scenario_from_string(text, "s.toml", {"fabric.treatment=stf"});
   EXPECT_EQ(stf.fabric.treatment, "stf");
   EXPECT_NEAR(neat.physics.friction_coefficient, 0.23, 0);
   Simulation a(neat), b(stf);

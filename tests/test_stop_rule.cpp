@@ -16,7 +16,7 @@ namespace {
 // The 1 cm x 1 cm patch fixed on two edges, struck by a 0.1 g, 3 mm flat cylinder; `extra` are
 // further projectile keys.
 Scenario patch(double v_m_s, double end_us, const std::string& extra = "") {
-  return Scenario::from_string(test::test_patch_toml("stop_rule_patch") + "shape = \"flat_cylinder\"\n" + extra +
+  return scenario_from_string(test::test_patch_toml("stop_rule_patch") + "shape = \"flat_cylinder\"\n" + extra +
                                    "[output]\nhistory_interval_us = 1.0\n",
                                "stop_rule_patch.toml",
                                {"projectile.velocity_m_s=" + std::to_string(v_m_s),
@@ -168,7 +168,7 @@ TEST(StopRule, NormalObliqueAndYawedImpactsAreDecided) {
 // back (a rule that watched which particles touch called this perforated at 9.6 us, at the impact
 // speed).
 TEST(StopRule, AnEdgeOnSteelDiskInADimpleOfIntactFabricIsNotPerforated) {
-  const Scenario s = Scenario::from_string(R"(name = "edge_on_disk"
+  const Scenario s = scenario_from_string(R"(name = "edge_on_disk"
 [fabric]
 layers = 1
 multilayer_as_one = 3

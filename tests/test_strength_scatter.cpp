@@ -73,7 +73,7 @@ TEST(WeibullStrength, UniformVariatesAreInsideTheIntervalAndDependOnSeedAndIndex
 // bit); with it, sample mean and modulus as drawn; the same seed gives the same fabric, another
 // seed another; coarse yarns (k = 2, chain bars twice as long) are weaker by 2^(-1/m) on average.
 TEST(StrengthScatter, AFabricDrawsItsFactorsFromTheLaw) {
-  Scenario s = Scenario::from_string(test::test_patch_toml("scatter"), "scatter.toml");
+  Scenario s = scenario_from_string(test::test_patch_toml("scatter"), "scatter.toml");
   {
     const Simulation off(s);
     for (const double w : fabric_factors(off)) ASSERT_EQ(w, 1.0);

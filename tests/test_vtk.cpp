@@ -28,7 +28,7 @@ namespace {
 
 // A 1 cm x 1 cm patch struck at 600 m/s (failure within the first microseconds).
 Scenario tiny_impact(double end_us, double snapshot_us) {
-  return Scenario::from_string(test::test_patch_toml("vtk_patch") + "velocity_m_s = 600\n", "vtk_patch.toml", {"run.end_time_us=" + std::to_string(end_us), "output.snapshot_interval_us=" + std::to_string(snapshot_us)});
+  return scenario_from_string(test::test_patch_toml("vtk_patch") + "velocity_m_s = 600\n", "vtk_patch.toml", {"run.end_time_us=" + std::to_string(end_us), "output.snapshot_interval_us=" + std::to_string(snapshot_us)});
 }
 
 std::string temp_dir(const std::string& tag) {
@@ -256,6 +256,6 @@ TEST(Vtk, RunWritesASeriesThatVtkLoads) {
 TEST(Vtk, SnapshotIntervalIsAScenarioKey) {
   const Scenario s = tiny_impact(1, 5);
   EXPECT_EQ(s.output.snapshot_interval_us, 5.0);
-  EXPECT_NE(s.resolved_toml().find("snapshot_interval_us = 5"), std::string::npos);
+  EXPECT_NE(resolved_toml(s).find("snapshot_interval_us = 5"), std::string::npos);
   EXPECT_THROW(tiny_impact(1, -1), InputError);
 }

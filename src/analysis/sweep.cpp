@@ -89,7 +89,7 @@ std::vector<SweepRow> run_sweep(const std::string& exe, const SweepOptions& o) {
       throw weft::InputError(fmt::format("sweep: impact speed {} m/s must be a number > 0", v));
     std::vector<std::string> sets = o.overrides;
     sets.push_back(fmt::format("projectile.velocity_m_s={:.17g}", v));
-    const Scenario s = Scenario::from_file(o.scenario_path, sets);  // bad input: exit 2 now
+    const Scenario s = scenario_from_file(o.scenario_path, sets);  // bad input: exit 2 now
     layers.push_back(s.fabric.layers);
     RunJob job;
     job.out_dir = o.out_dir + "/" + speed_label(v);

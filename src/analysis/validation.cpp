@@ -298,7 +298,7 @@ std::vector<ValidationCase> validation_cases(const ReferenceData& data, const st
     // override is bad input before anything runs.
     for (auto& c : cases) {
       try {
-        c.scenario_toml = Scenario::from_string(c.scenario_toml, c.id + ".toml", filter.overrides).resolved_toml();
+        c.scenario_toml = resolved_toml(scenario_from_string(c.scenario_toml, c.id + ".toml", filter.overrides));
       } catch (const weft::InputError& e) {
         throw InputError(e.what());
       }
@@ -309,7 +309,7 @@ std::vector<ValidationCase> validation_cases(const ReferenceData& data, const st
 
 bool case_available(const ValidationCase& c, std::string* why) {
   try {
-    Scenario::from_string(c.scenario_toml, c.run_dir.empty() ? c.id + ".toml" : c.run_dir + "/scenario.toml");
+    scenario_from_string(c.scenario_toml, c.run_dir.empty() ? c.id + ".toml" : c.run_dir + "/scenario.toml");
     return true;
   } catch (const weft::InputError& e) {
     if (why) *why = e.what();

@@ -1,7 +1,7 @@
 #include "geometry/projectile_presets.hpp"
 
+#include "core/input_error.hpp"
 #include "core/units.hpp"
-#include "io/scenario.hpp"
 
 namespace weft {
 

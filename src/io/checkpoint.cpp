@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "io/scenario.hpp"
+#include "core/input_error.hpp"
 
 namespace weft {
 

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <system_error>
 
-#include "io/scenario.hpp"
+#include "core/input_error.hpp"
 
 namespace weft {
 

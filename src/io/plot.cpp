@@ -8,10 +8,10 @@
 #include <map>
 #include <sstream>
 
+#include "core/input_error.hpp"
 #include "io/draw.hpp"
 #include "io/output_files.hpp"
 #include "io/render.hpp"
-#include "io/scenario.hpp"
 
 namespace weft {
 

@@ -12,10 +12,10 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 
+#include "core/input_error.hpp"
 #include "core/units.hpp"
 #include "core/vec3.hpp"
 #include "io/draw.hpp"
-#include "io/scenario.hpp"
 #include "io/vtk_writer.hpp"
 
 namespace weft {

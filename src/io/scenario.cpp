@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -12,8 +13,6 @@
 #include "core/units.hpp"
 #include "geometry/projectile.hpp"
 #include "geometry/projectile_presets.hpp"
-#include "geometry/projectile_solid.hpp"
-#include "materials/material.hpp"
 
 namespace weft {
 
@@ -186,7 +185,7 @@ FabricSpec fabric_preset(const std::string& name) {
   throw InputError(fmt::format("unknown fabric preset '{}' (known: style706)", name));
 }
 
-Scenario Scenario::from_file(const std::string& path, const std::vector<std::string>& overrides) {
+Scenario scenario_from_file(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("{}: cannot open the scenario file", path));
   std::stringstream ss;
@@ -203,7 +202,7 @@ Scenario Scenario::from_file(const std::string& path, const std::vector<std::str
                                  "from examples/quick.toml", path));
   ss.clear();
   ss.seekg(0);
-  Scenario s = from_string(ss.str(), path, overrides);
+  Scenario s = scenario_from_string(ss.str(), path, overrides);
   if (s.name == "scenario") {
     std::string stem = path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
     if (auto d = stem.rfind('.'); d != std::string::npos) stem = stem.substr(0, d);
@@ -212,8 +211,8 @@ Scenario Scenario::from_file(const std::string& path, const std::vector<std::str
   return s;
 }
 
-Scenario Scenario::from_string(const std::string& text, const std::string& source,
-                               const std::vector<std::string>& overrides) {
+Scenario scenario_from_string(const std::string& text, const std::string& source,
+                              const std::vector<std::string>& overrides) {
   toml::table root;
   try {
     root = toml::parse(text, source);
@@ -426,105 +425,63 @@ Scenario Scenario::from_string(const std::string& text, const std::string& sourc
   return s;
 }
 
-void Scenario::resolve_derived() {
-  const Material kevlar = kevlar_km2();
-  if (physics.failure_strain == 0) physics.failure_strain = kevlar.yield_stress / kevlar.youngs_modulus;
-  // Cap of the rate law: KM-2 fibre strength 3.41 GPa (Table 4.2, ref [57]) over E.
-  if (physics.failure_strain_max == 0) physics.failure_strain_max = 3.41 * units::gpa_to_mbar / kevlar.youngs_modulus;
-  if (physics.failure_strain_max < physics.failure_strain)
-    throw InputError(fmt::format("{}: physics.failure_strain_max ({}) is below physics.failure_strain ({})", source,
-                                 physics.failure_strain_max, physics.failure_strain));
-  ProjectileSolid solid;
-  solid.shape = projectile.shape;
-  solid.radius = 0.5 * projectile.diameter_cm;
-  solid.length = projectile.length_cm;
-  solid.chisel_angle = projectile.chisel_angle_deg * units::pi / 180.0;
-  solid.chisel_flat = projectile.chisel_flat_cm;
-  try {
-    if (projectile.length_cm == 0) {
-      // The length whose solid, at the material's density, has the projectile's mass.
-      projectile.length_cm = length_for_volume(solid, projectile.mass_g / material_by_name(projectile.material).density);
-    } else {
-      solid.check();
-    }
-  } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("{}: {}", source, e.what()));
-  }
-  if (projectile.surface_spacing_cm == 0)
-    projectile.surface_spacing_cm = WovenGeometry::derive(fabric.spec, fabric.multilayer_as_one, fabric.yarn_scale).h1;
-}
-
-ProjectileSpec projectile_spec_of(const Scenario& s) {
-  ProjectileSpec ps;
-  ps.shape = s.projectile.shape;
-  ps.mass = s.projectile.mass_g;
-  ps.diameter = s.projectile.diameter_cm;
-  ps.length = s.projectile.length_cm;
-  ps.chisel_angle_rad = s.projectile.chisel_angle_deg * units::pi / 180.0;
-  ps.chisel_flat = s.projectile.chisel_flat_cm;
-  ps.strike = s.projectile.strike;
-  ps.spacing = s.projectile.surface_spacing_cm;
-  ps.obliquity_rad = s.projectile.obliquity_deg * units::pi / 180.0;
-  ps.yaw_rad = s.projectile.yaw_deg * units::pi / 180.0;
-  ps.roll_rad = s.projectile.roll_deg * units::pi / 180.0;
-  ps.spin_turns_per_cm = s.projectile.spin ? s.projectile.spin_turns_per_cm : 0.0;
-  ps.speed = s.projectile.velocity_m_s * units::m_s_to_cm_us;
-  return ps;
-}
-
-std::string Scenario::resolved_toml() const {
+std::string resolved_toml(const Scenario& s) {
   toml::table t;
-  t.insert("name", name);
-  t.insert("fabric", toml::table{{"preset", fabric.preset}, {"layers", fabric.layers}, {"treatment", fabric.treatment},
-                                 {"multilayer_as_one", fabric.multilayer_as_one}, {"yarn_scale", fabric.yarn_scale},
-                                 {"pair_bars", fabric.pair_bars},
-                                 {"thickness_cm", fabric.spec.thickness_cm}, {"crimp", fabric.spec.crimp},
-                                 {"porosity", fabric.spec.porosity},
-                                 {"areal_density_g_cm2", fabric.spec.areal_density_g_cm2},
-                                 {"fiber_density_g_cm3", fabric.spec.fiber_density_g_cm3},
-                                 {"mass_model", fabric.spec.mass_model}});
-  t.insert("target", toml::table{{"fixture", target.fixture}, {"width_cm", target.width_cm}, {"span_cm", target.span_cm},
-                                 {"diameter_cm", target.diameter_cm}, {"clamp_width_cm", target.clamp_width_cm},
-                                 {"clamp", target.clamp}, {"clamp_pressure_mpa", target.clamp_pressure_mpa},
-                                 {"clamp_friction_coefficient", target.clamp_friction_coefficient}});
-  t.insert("projectile", toml::table{{"preset", projectile.preset}, {"shape", projectile.shape},
-                                     {"material", projectile.material}, {"mass_g", projectile.mass_g},
-                                     {"diameter_cm", projectile.diameter_cm}, {"length_cm", projectile.length_cm},
-                                     {"strike", projectile.strike},
-                                     {"chisel_angle_deg", projectile.chisel_angle_deg},
-                                     {"chisel_flat_cm", projectile.chisel_flat_cm},
-                                     {"velocity_m_s", projectile.velocity_m_s}, {"obliquity_deg", projectile.obliquity_deg},
-                                     {"yaw_deg", projectile.yaw_deg}, {"roll_deg", projectile.roll_deg},
-                                     {"spin", projectile.spin}, {"spin_turns_per_cm", projectile.spin_turns_per_cm},
-                                     {"surface_spacing_cm", projectile.surface_spacing_cm},
-                                     {"standoff_cm", projectile.standoff_cm}});
-  t.insert("physics", toml::table{{"model", physics.model}, {"rotational_kappa", physics.rotational_kappa},
-                                  {"contact_damping_ratio", physics.contact_damping_ratio},
-                                  {"overlap_share", physics.overlap_share}, {"damage_steps", physics.damage_steps},
-                                  {"rate_dependent_failure", physics.rate_dependent_failure},
-                                  {"failure_strain", physics.failure_strain},
-                                  {"failure_strain_max", physics.failure_strain_max},
-                                  {"strain_rate_gamma_us", physics.strain_rate_gamma_us},
-                                  {"threshold_strain_rate_per_s", physics.threshold_strain_rate_per_s},
-                                  {"melt_failure", physics.melt_failure},
-                                  {"strength_scatter", physics.strength_scatter},
-                                  {"strength_weibull_modulus", physics.strength_weibull_modulus},
-                                  {"strength_gauge_length_cm", physics.strength_gauge_length_cm},
-                                  {"strength_seed", physics.strength_seed},
-                                  {"initial_temperature_k", physics.initial_temperature_k},
-                                  {"friction_law", physics.friction_law},
-                                  {"friction_coefficient", physics.friction_coefficient},
-                                  {"friction_stress_mpa", physics.friction_stress_mpa},
-                                  {"thermal_conductivity_w_mk", physics.thermal_conductivity_w_mk},
-                                  {"bingham_yield_stress_mpa", physics.bingham_yield_stress_mpa},
-                                  {"friction_stick_mass", physics.friction_stick_mass}});
-  t.insert("run", toml::table{{"end_time_us", run.end_time_us}, {"threads", run.threads},
-                              {"time_step_safety", run.time_step_safety}, {"skin_cm", run.skin_cm},
-                              {"skin_speed_steps", run.skin_speed_steps},
-                              {"stop_when_decided", run.stop_when_decided}, {"energy_tolerance", run.energy_tolerance}});
-  t.insert("output", toml::table{{"snapshot_interval_us", output.snapshot_interval_us},
-                                 {"history_interval_us", output.history_interval_us},
-                                 {"checkpoint_interval_us", output.checkpoint_interval_us}});
+  t.insert("name", s.name);
+  t.insert("fabric", toml::table{{"preset", s.fabric.preset}, {"layers", s.fabric.layers},
+                                 {"treatment", s.fabric.treatment},
+                                 {"multilayer_as_one", s.fabric.multilayer_as_one}, {"yarn_scale", s.fabric.yarn_scale},
+                                 {"pair_bars", s.fabric.pair_bars},
+                                 {"thickness_cm", s.fabric.spec.thickness_cm}, {"crimp", s.fabric.spec.crimp},
+                                 {"porosity", s.fabric.spec.porosity},
+                                 {"areal_density_g_cm2", s.fabric.spec.areal_density_g_cm2},
+                                 {"fiber_density_g_cm3", s.fabric.spec.fiber_density_g_cm3},
+                                 {"mass_model", s.fabric.spec.mass_model}});
+  t.insert("target", toml::table{{"fixture", s.target.fixture}, {"width_cm", s.target.width_cm},
+                                 {"span_cm", s.target.span_cm},
+                                 {"diameter_cm", s.target.diameter_cm}, {"clamp_width_cm", s.target.clamp_width_cm},
+                                 {"clamp", s.target.clamp}, {"clamp_pressure_mpa", s.target.clamp_pressure_mpa},
+                                 {"clamp_friction_coefficient", s.target.clamp_friction_coefficient}});
+  t.insert("projectile", toml::table{{"preset", s.projectile.preset}, {"shape", s.projectile.shape},
+                                     {"material", s.projectile.material}, {"mass_g", s.projectile.mass_g},
+                                     {"diameter_cm", s.projectile.diameter_cm}, {"length_cm", s.projectile.length_cm},
+                                     {"strike", s.projectile.strike},
+                                     {"chisel_angle_deg", s.projectile.chisel_angle_deg},
+                                     {"chisel_flat_cm", s.projectile.chisel_flat_cm},
+                                     {"velocity_m_s", s.projectile.velocity_m_s},
+                                     {"obliquity_deg", s.projectile.obliquity_deg},
+                                     {"yaw_deg", s.projectile.yaw_deg}, {"roll_deg", s.projectile.roll_deg},
+                                     {"spin", s.projectile.spin}, {"spin_turns_per_cm", s.projectile.spin_turns_per_cm},
+                                     {"surface_spacing_cm", s.projectile.surface_spacing_cm},
+                                     {"standoff_cm", s.projectile.standoff_cm}});
+  t.insert("physics", toml::table{{"model", s.physics.model}, {"rotational_kappa", s.physics.rotational_kappa},
+                                  {"contact_damping_ratio", s.physics.contact_damping_ratio},
+                                  {"overlap_share", s.physics.overlap_share}, {"damage_steps", s.physics.damage_steps},
+                                  {"rate_dependent_failure", s.physics.rate_dependent_failure},
+                                  {"failure_strain", s.physics.failure_strain},
+                                  {"failure_strain_max", s.physics.failure_strain_max},
+                                  {"strain_rate_gamma_us", s.physics.strain_rate_gamma_us},
+                                  {"threshold_strain_rate_per_s", s.physics.threshold_strain_rate_per_s},
+                                  {"melt_failure", s.physics.melt_failure},
+                                  {"strength_scatter", s.physics.strength_scatter},
+                                  {"strength_weibull_modulus", s.physics.strength_weibull_modulus},
+                                  {"strength_gauge_length_cm", s.physics.strength_gauge_length_cm},
+                                  {"strength_seed", s.physics.strength_seed},
+                                  {"initial_temperature_k", s.physics.initial_temperature_k},
+                                  {"friction_law", s.physics.friction_law},
+                                  {"friction_coefficient", s.physics.friction_coefficient},
+                                  {"friction_stress_mpa", s.physics.friction_stress_mpa},
+                                  {"thermal_conductivity_w_mk", s.physics.thermal_conductivity_w_mk},
+                                  {"bingham_yield_stress_mpa", s.physics.bingham_yield_stress_mpa},
+                                  {"friction_stick_mass", s.physics.friction_stick_mass}});
+  t.insert("run", toml::table{{"end_time_us", s.run.end_time_us}, {"threads", s.run.threads},
+                              {"time_step_safety", s.run.time_step_safety}, {"skin_cm", s.run.skin_cm},
+                              {"skin_speed_steps", s.run.skin_speed_steps},
+                              {"stop_when_decided", s.run.stop_when_decided},
+                              {"energy_tolerance", s.run.energy_tolerance}});
+  t.insert("output", toml::table{{"snapshot_interval_us", s.output.snapshot_interval_us},
+                                 {"history_interval_us", s.output.history_interval_us},
+                                 {"checkpoint_interval_us", s.output.checkpoint_interval_us}});
   std::stringstream ss;
   ss << "# Resolved scenario: every value weft used, defaults included.\n" << t << "\n";
   return ss.str();

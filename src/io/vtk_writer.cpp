@@ -10,9 +10,9 @@
 #include <map>
 #include <sstream>
 
+#include "core/input_error.hpp"
 #include "core/units.hpp"
 #include "io/output_files.hpp"
-#include "io/scenario.hpp"
 #include "materials/tension_bar.hpp"
 #include "solver/simulation.hpp"
 

@@ -62,7 +62,7 @@ void put_ledger(BinaryWriter& w, const EnergyLedger& e) { w.put(e); }
 void write_checkpoint(const std::string& path, const Scenario& s, Simulation& sim, const RunState& st, double wall) {
   BinaryWriter w;
   w.put(checkpoint_magic);
-  w.put_str(s.resolved_toml());
+  w.put_str(resolved_toml(s));
   w.put_str(s.source);
   w.put_str(st.history);
   put_ledger(w, st.e0);
@@ -391,7 +391,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   const nlohmann::json out = summarize(s, sim, st, record, e, v, failure);
   if (!opt.out_dir.empty()) {
     write_file_atomic(opt.out_dir + "/history.csv", st.history);
-    write_file_atomic(opt.out_dir + "/scenario.resolved.toml", s.resolved_toml());
+    write_file_atomic(opt.out_dir + "/scenario.resolved.toml", resolved_toml(s));
     write_file_atomic(opt.out_dir + "/summary.json", out.dump(2) + "\n");
   }
   if (!failure.empty()) throw RunFailure(failure);
@@ -501,7 +501,7 @@ std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const Ru
   BinaryReader r = open_checkpoint(path, "no checkpoint to resume (run with output.checkpoint_interval_us > 0)");
   const std::string toml = r.get_str();
   const std::string source = r.get_str();
-  s = Scenario::from_string(toml, path);
+  s = scenario_from_string(toml, path);
   s.source = source;
   st.history = r.get_str();
   st.e0 = r.get<EnergyLedger>();

@@ -15,7 +15,7 @@
 #include "materials/clamp_grip.hpp"
 #include "materials/strength_scatter.hpp"
 #include "interactions/neighbor_list.hpp"
-#include "io/scenario.hpp"
+#include "spec/scenario.hpp"
 #include "materials/failure.hpp"
 #include "materials/clamp_grip.hpp"
 #include "materials/strength_scatter.hpp"

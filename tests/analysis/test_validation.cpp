@@ -64,7 +64,7 @@ TEST(Validation, CasesOfTheReferenceTables) {
   // Every case's scenario is a valid weft scenario (STF ones once the treatment exists).
   for (const auto& c : full) {
     try {
-      const auto s = weft::Scenario::from_string(c.scenario_toml, c.id + ".toml");
+      const auto s = weft::scenario_from_string(c.scenario_toml, c.id + ".toml");
       EXPECT_EQ(s.fabric.layers, c.layers);
       EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, c.vi_m_s);
       EXPECT_EQ(s.target.fixture, c.suite == "fsp" ? "strip_two_fixed_two_free" : "strip_two_clamped_two_free");
@@ -100,11 +100,11 @@ TEST(Validation, OverridesReachEveryCaseAndTheReport) {
   const auto plain = wa::validation_cases(data, "all", wa::validation_resolution("coarse"), {});
   ASSERT_EQ(cases.size(), plain.size());
   for (std::size_t i = 0; i < cases.size(); ++i) {
-    const auto s = weft::Scenario::from_string(cases[i].scenario_toml, cases[i].id + ".toml");
+    const auto s = weft::scenario_from_string(cases[i].scenario_toml, cases[i].id + ".toml");
     EXPECT_DOUBLE_EQ(s.physics.friction_coefficient, 0.0) << cases[i].id;
     EXPECT_DOUBLE_EQ(s.run.time_step_safety, 0.4) << cases[i].id;
     // everything else is the case's own scenario
-    const auto p = weft::Scenario::from_string(plain[i].scenario_toml, plain[i].id + ".toml");
+    const auto p = weft::scenario_from_string(plain[i].scenario_toml, plain[i].id + ".toml");
     EXPECT_DOUBLE_EQ(s.projectile.velocity_m_s, p.projectile.velocity_m_s);
     EXPECT_EQ(s.fabric.layers, p.fabric.layers);
     EXPECT_EQ(s.fabric.treatment, p.fabric.treatment);
@@ -156,7 +156,7 @@ TEST(Validation, UnavailableCasesAreRecordedNotFatal) {
   // scenario parser rejects the STF treatment.
   bool stf_parses = true;
   try {
-    weft::Scenario::from_string(find(cases, "al_stf_L1_v298")->scenario_toml, "s.toml");
+    weft::scenario_from_string(find(cases, "al_stf_L1_v298")->scenario_toml, "s.toml");
   } catch (const weft::InputError&) {
     stf_parses = false;
   }
