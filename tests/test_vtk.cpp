@@ -84,7 +84,7 @@ TEST(Vtk, VtkReaderLoadsTheSnapshotOfASimulation) {
   sim.particles.damage[7] = 1.0;  // a known value at the top of the range
   sim.particles.damage[8] = 0.25;
   const std::string dir = temp_dir("vtk_one");
-  const SnapshotEntry e = write_snapshot(sim, dir, 3);
+  const SnapshotEntry e = write_snapshot({sim.particles, sim.bonds, sim.time()}, dir, 3);
   write_file_atomic(dir + "/series.pvd", pvd_string({e}));
   const auto r = vtk_read(py, dir + "/series.pvd");
   ASSERT_TRUE(r.is_object());
@@ -171,8 +171,9 @@ TEST(Vtk, OwnReaderRoundTrip) {
   Simulation sim(tiny_impact(1, 0));
   for (int k = 0; k < 5; ++k) sim.step();
   const std::string dir = temp_dir("vtk_rt");
-  const SnapshotEntry e = write_snapshot(sim, dir, 0);
-  const VtuData written = particle_grid(sim), back = read_vtu(dir + "/" + e.particles);
+  const SnapshotView view{sim.particles, sim.bonds, sim.time()};
+  const SnapshotEntry e = write_snapshot(view, dir, 0);
+  const VtuData written = particle_grid(view), back = read_vtu(dir + "/" + e.particles);
   EXPECT_EQ(back.points, written.points);
   EXPECT_EQ(back.connectivity, written.connectivity);
   EXPECT_EQ(back.offsets, written.offsets);
@@ -192,7 +193,7 @@ TEST(Vtk, OwnReaderRoundTrip) {
     EXPECT_EQ(file, vtu_string(written));
     std::ifstream bin(dir + "/" + e.bars, std::ios::binary);
     const std::string bar_file((std::istreambuf_iterator<char>(bin)), std::istreambuf_iterator<char>());
-    EXPECT_EQ(bar_file, vtu_string(bar_grid(sim)));
+    EXPECT_EQ(bar_file, vtu_string(bar_grid(view)));
   }
   const VtuData bars = read_vtu(dir + "/" + e.bars);
   EXPECT_EQ(bars.num_cells(), sim.bonds.bars());

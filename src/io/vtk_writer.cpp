@@ -12,9 +12,9 @@
 
 #include "core/input_error.hpp"
 #include "core/units.hpp"
+#include "core/vec3.hpp"
 #include "io/output_files.hpp"
 #include "materials/tension_bar.hpp"
-#include "solver/simulation.hpp"
 
 namespace weft {
 
@@ -207,12 +207,12 @@ VtuData read_vtu(const std::string& path) {
   return d;
 }
 
-VtuData particle_grid(const Simulation& sim) {
-  const ParticleState& p = sim.particles;
+VtuData particle_grid(SnapshotView view) {
+  const ParticleState& p = view.particles;
   const std::size_t n = p.size();
   const auto V = units::cm_us_to_m_s;
   VtuData d;
-  d.time = sim.time();
+  d.time = view.time_us;
   d.points.resize(3 * n);
   std::vector<float> vel(3 * n), disp(3 * n), quat(4 * n), axis(3 * n), tensor(9 * n), semi(3 * n);
   std::vector<float> damage(n), temperature(n), pressure(n), strain(n);
@@ -259,12 +259,12 @@ VtuData particle_grid(const Simulation& sim) {
   return d;
 }
 
-VtuData bar_grid(const Simulation& sim) {
-  const ParticleState& p = sim.particles;
-  const BondTable& b = sim.bonds;
+VtuData bar_grid(SnapshotView view) {
+  const ParticleState& p = view.particles;
+  const BondTable& b = view.bonds;
   const std::size_t n = p.size(), m = b.bars();
   VtuData d;
-  d.time = sim.time();
+  d.time = view.time_us;
   d.points.resize(3 * n);
   for (std::size_t i = 0; i < n; ++i) {
     d.points[3 * i] = static_cast<float>(p.x[i]);
@@ -287,10 +287,10 @@ VtuData bar_grid(const Simulation& sim) {
   return d;
 }
 
-SnapshotEntry write_snapshot(const Simulation& sim, const std::string& dir, int index) {
-  SnapshotEntry e{sim.time(), fmt::format("particles_{:06d}.vtu", index), fmt::format("bars_{:06d}.vtu", index)};
-  write_vtu(dir + "/" + e.particles, particle_grid(sim));
-  write_vtu(dir + "/" + e.bars, bar_grid(sim));
+SnapshotEntry write_snapshot(SnapshotView view, const std::string& dir, int index) {
+  SnapshotEntry e{view.time_us, fmt::format("particles_{:06d}.vtu", index), fmt::format("bars_{:06d}.vtu", index)};
+  write_vtu(dir + "/" + e.particles, particle_grid(view));
+  write_vtu(dir + "/" + e.bars, bar_grid(view));
   return e;
 }
 
@@ -341,9 +341,9 @@ SnapshotSeries::SnapshotSeries(const std::string& dir, double interval_us, doubl
   }
 }
 
-void SnapshotSeries::write(const Simulation& sim) {
+void SnapshotSeries::write(SnapshotView view) {
   const auto t0 = std::chrono::steady_clock::now();
-  series_.push_back(write_snapshot(sim, dir_, static_cast<int>(series_.size())));
+  series_.push_back(write_snapshot(view, dir_, static_cast<int>(series_.size())));
   write_file_atomic(dir_ + "/" + snapshot_series, pvd_string(series_));
   seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -353,14 +353,14 @@ bool SnapshotSeries::due(double t) const {
   return series_.empty() || t > series_.back().time_us;
 }
 
-void SnapshotSeries::maybe_write(const Simulation& sim) {
-  if (!due(sim.time())) return;
-  write(sim);
-  next_ = (std::floor(sim.time() / interval_ + 1e-9) + 1) * interval_;
+void SnapshotSeries::maybe_write(SnapshotView view) {
+  if (!due(view.time_us)) return;
+  write(view);
+  next_ = (std::floor(view.time_us / interval_ + 1e-9) + 1) * interval_;
 }
 
-void SnapshotSeries::finish(const Simulation& sim) {
-  if (active_ && (series_.empty() || series_.back().time_us < sim.time())) write(sim);
+void SnapshotSeries::finish(SnapshotView view) {
+  if (active_ && (series_.empty() || series_.back().time_us < view.time_us)) write(view);
 }
 
 nlohmann::json SnapshotSeries::summary() const {

@@ -3,7 +3,7 @@
 // particles and one for the bars per snapshot, and a .pvd collection listing them with their times,
 // so ParaView opens the whole run. Binary "appended raw" data, little endian, UInt64 block headers.
 //
-// The writer is generic (VtuData -> file); write_snapshot fills it from a Simulation. read_vtu and
+// The writer is generic (VtuData -> file); write_snapshot fills it from a SnapshotView. read_vtu and
 // read_pvd read back exactly what this writer writes (weft render uses them); they are not
 // general VTK readers. The files are tested against VTK's own reader (tests/test_vtk.cpp).
 #include <cstdint>
@@ -12,9 +12,19 @@
 #include <string>
 #include <vector>
 
+#include "state/bond_table.hpp"
+#include "state/particle_state.hpp"
+
 namespace weft {
 
-class Simulation;
+// What a snapshot shows: the particles and bars at one time. The writers read nothing else of a
+// run, so io/ needs the state's arrays and not the solver; a Simulation's view is
+// {sim.particles, sim.bonds, sim.time()}.
+struct SnapshotView {
+  const ParticleState& particles;
+  const BondTable& bonds;
+  double time_us;
+};
 
 struct VtuArray {
   std::string name;
@@ -57,10 +67,10 @@ struct SnapshotEntry {
 
 // The snapshot's particle grid (points + VTK_VERTEX cells + the point fields of
 // docs/visualisation.md) and bar grid (points + VTK_LINE cells, cell data strain and damage).
-VtuData particle_grid(const Simulation& sim);
-VtuData bar_grid(const Simulation& sim);
+VtuData particle_grid(SnapshotView view);
+VtuData bar_grid(SnapshotView view);
 // Writes particles_NNNNNN.vtu and bars_NNNNNN.vtu into dir (atomically).
-SnapshotEntry write_snapshot(const Simulation& sim, const std::string& dir, int index);
+SnapshotEntry write_snapshot(SnapshotView view, const std::string& dir, int index);
 std::string pvd_string(const std::vector<SnapshotEntry>& series);
 std::vector<SnapshotEntry> read_pvd(const std::string& path);  // throws InputError
 
@@ -75,13 +85,13 @@ class SnapshotSeries {
   // resume_time_us >= 0: continue the series already in dir up to that time (weft resume).
   SnapshotSeries(const std::string& dir, double interval_us, double resume_time_us = -1.0);
   bool active() const { return active_; }
-  void maybe_write(const Simulation& sim);  // writes when due
-  bool due(double time_us) const;           // whether maybe_write at that time would write
-  void finish(const Simulation& sim);       // the final state, unless just written
-  nlohmann::json summary() const;           // count, seconds spent, folder
+  void maybe_write(SnapshotView view);  // writes when due
+  bool due(double time_us) const;       // whether maybe_write at that time would write
+  void finish(SnapshotView view);       // the final state, unless just written
+  nlohmann::json summary() const;       // count, seconds spent, folder
 
  private:
-  void write(const Simulation& sim);
+  void write(SnapshotView view);
   std::string dir_;
   double interval_ = 0, next_ = 0, seconds_ = 0;
   bool active_ = false;

@@ -59,6 +59,9 @@ std::string history_row(const Simulation& sim, const EnergyLedger& e) {
 
 void put_ledger(BinaryWriter& w, const EnergyLedger& e) { w.put(e); }
 
+// What a snapshot shows of the simulation (the writer takes the state, not the Simulation).
+SnapshotView snapshot_of(const Simulation& sim) { return {sim.particles, sim.bonds, sim.time()}; }
+
 void write_checkpoint(const std::string& path, const Scenario& s, Simulation& sim, const RunState& st, double wall) {
   BinaryWriter w;
   w.put(checkpoint_magic);
@@ -107,7 +110,7 @@ class StepLoop {
         // The nose has passed the stack once it is its thickness plus the standoff past its start.
         stop_rule_(sim.weave.top_z - sim.weave.bottom_z + s.projectile.standoff_cm),
         checkpoints_(!opt.out_dir.empty() && s.output.checkpoint_interval_us > 0) {
-    if (!resumed) snapshots_.maybe_write(sim);  // t = 0, then every interval (docs/visualisation.md)
+    if (!resumed) snapshots_.maybe_write(snapshot_of(sim));  // t = 0, then every interval (docs/visualisation.md)
     stop_rule_.state = st.stop;
     v_last_ = sim.projectile_axial_velocity();
   }
@@ -127,7 +130,7 @@ class StepLoop {
           finishing_ = true;
           continue;
         }
-        snapshots_.maybe_write(sim_);
+        snapshots_.maybe_write(snapshot_of(sim_));
         write_checkpoint_if_due();
         report_progress(v);
       }
@@ -140,7 +143,7 @@ class StepLoop {
   // After the loop: the last snapshot, and what the summary reports of the loop.
   LoopRecord finish() {
     if (!opt_.quiet && opt_.progress_tty) fmt::print(stderr, "\n");
-    snapshots_.finish(sim_);
+    snapshots_.finish(snapshot_of(sim_));
     LoopRecord r;
     r.wall = wall_now();
     r.steps_continued = steps_continued_;
