@@ -14,8 +14,8 @@
 #include <omp.h>
 #include "core/cpu_affinity.hpp"
 #include "core/cpu_steal.hpp"
+#include "driver/run.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 
 namespace weft::cli {

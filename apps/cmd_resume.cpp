@@ -9,9 +9,9 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "driver/run.hpp"
 #include "io/checkpoint.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 
 namespace weft::cli {
 

@@ -5,9 +5,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "driver/run.hpp"
 #include "io/render.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 #include <unistd.h>
 
 namespace weft::cli {

@@ -6,13 +6,13 @@
 
 #include <cmath>
 
+#include "driver/run.hpp"
 #include "geometry/fixture.hpp"
 #include "geometry/weave.hpp"
 #include "geometry/woven_geometry.hpp"
 #include "interactions/ellipsoid_overlap.hpp"
 #include "io/scenario.hpp"
 #include "materials/material.hpp"
-#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 
 using namespace weft;

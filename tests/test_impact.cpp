@@ -3,8 +3,8 @@
 #include <omp.h>
 
 #include "core/units.hpp"
+#include "driver/run.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 #include "support/test_patch.hpp"
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <unistd.h>
 
+#include "driver/run.hpp"
 #include "io/render.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 #include "support/test_patch.hpp"
 
 using namespace weft;

@@ -6,8 +6,8 @@
 #include <limits>
 #include <random>
 
+#include "driver/run.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 
 using namespace weft;

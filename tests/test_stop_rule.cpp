@@ -4,8 +4,8 @@
 
 #include <cmath>
 
+#include "driver/run.hpp"
 #include "io/scenario.hpp"
-#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 #include "solver/stop_rule.hpp"
 #include "support/test_patch.hpp"

@@ -13,11 +13,11 @@
 #include <unistd.h>
 
 #include "core/units.hpp"
+#include "driver/run.hpp"
 #include "io/output_files.hpp"
 #include "io/scenario.hpp"
 #include "io/vtk_writer.hpp"
 #include "materials/tension_bar.hpp"
-#include "solver/run.hpp"
 #include "solver/simulation.hpp"
 #include "support/test_patch.hpp"
 

@@ -1,4 +1,4 @@
-#include "solver/run.hpp"
+#include "driver/run.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -19,6 +19,7 @@
 #include "core/units.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output_files.hpp"
+#include "io/scenario.hpp"
 #include "io/vtk_writer.hpp"
 #include "solver/simulation.hpp"
 #include "solver/stop_rule.hpp"

@@ -7,7 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "io/scenario.hpp"
+#include "core/input_error.hpp"
+#include "spec/scenario.hpp"
 
 namespace weft {
 
