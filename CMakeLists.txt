@@ -119,6 +119,8 @@ if(WEFT_BUILD_TESTS)
   add_test(NAME compare_lammps_script COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/compare_lammps.sh $<TARGET_FILE:weft>)
   add_test(NAME v50_replicas COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/v50_replicas.sh $<TARGET_FILE:weft>)
   add_test(NAME scaling_script COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli/scaling_script.sh $<TARGET_FILE:weft>)
+  # The folders of src/ include only folders below them (ARCHITECTURE.md "Layers").
+  add_test(NAME include_layers COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
 if(WEFT_FUZZ)
