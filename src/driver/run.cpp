@@ -1,4 +1,4 @@
-#include "solver/run.hpp"
+#include "driver/run.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -19,6 +19,7 @@
 #include "core/units.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output_files.hpp"
+#include "io/scenario.hpp"
 #include "io/vtk_writer.hpp"
 #include "solver/simulation.hpp"
 #include "solver/stop_rule.hpp"
@@ -59,10 +60,13 @@ std::string history_row(const Simulation& sim, const EnergyLedger& e) {
 
 void put_ledger(BinaryWriter& w, const EnergyLedger& e) { w.put(e); }
 
+// What a snapshot shows of the simulation (the writer takes the state, not the Simulation).
+SnapshotView snapshot_of(const Simulation& sim) { return {sim.particles, sim.bonds, sim.time()}; }
+
 void write_checkpoint(const std::string& path, const Scenario& s, Simulation& sim, const RunState& st, double wall) {
   BinaryWriter w;
   w.put(checkpoint_magic);
-  w.put_str(s.resolved_toml());
+  w.put_str(resolved_toml(s));
   w.put_str(s.source);
   w.put_str(st.history);
   put_ledger(w, st.e0);
@@ -107,7 +111,7 @@ class StepLoop {
         // The nose has passed the stack once it is its thickness plus the standoff past its start.
         stop_rule_(sim.weave.top_z - sim.weave.bottom_z + s.projectile.standoff_cm),
         checkpoints_(!opt.out_dir.empty() && s.output.checkpoint_interval_us > 0) {
-    if (!resumed) snapshots_.maybe_write(sim);  // t = 0, then every interval (docs/visualisation.md)
+    if (!resumed) snapshots_.maybe_write(snapshot_of(sim));  // t = 0, then every interval (docs/visualisation.md)
     stop_rule_.state = st.stop;
     v_last_ = sim.projectile_axial_velocity();
   }
@@ -127,7 +131,7 @@ class StepLoop {
           finishing_ = true;
           continue;
         }
-        snapshots_.maybe_write(sim_);
+        snapshots_.maybe_write(snapshot_of(sim_));
         write_checkpoint_if_due();
         report_progress(v);
       }
@@ -140,7 +144,7 @@ class StepLoop {
   // After the loop: the last snapshot, and what the summary reports of the loop.
   LoopRecord finish() {
     if (!opt_.quiet && opt_.progress_tty) fmt::print(stderr, "\n");
-    snapshots_.finish(sim_);
+    snapshots_.finish(snapshot_of(sim_));
     LoopRecord r;
     r.wall = wall_now();
     r.steps_continued = steps_continued_;
@@ -391,7 +395,7 @@ nlohmann::json drive(const Scenario& s, const RunOptions& opt, Simulation& sim, 
   const nlohmann::json out = summarize(s, sim, st, record, e, v, failure);
   if (!opt.out_dir.empty()) {
     write_file_atomic(opt.out_dir + "/history.csv", st.history);
-    write_file_atomic(opt.out_dir + "/scenario.resolved.toml", s.resolved_toml());
+    write_file_atomic(opt.out_dir + "/scenario.resolved.toml", resolved_toml(s));
     write_file_atomic(opt.out_dir + "/summary.json", out.dump(2) + "\n");
   }
   if (!failure.empty()) throw RunFailure(failure);
@@ -501,7 +505,7 @@ std::unique_ptr<Simulation> read_checkpoint(const std::string& run_dir, const Ru
   BinaryReader r = open_checkpoint(path, "no checkpoint to resume (run with output.checkpoint_interval_us > 0)");
   const std::string toml = r.get_str();
   const std::string source = r.get_str();
-  s = Scenario::from_string(toml, path);
+  s = scenario_from_string(toml, path);
   s.source = source;
   st.history = r.get_str();
   st.e0 = r.get<EnergyLedger>();
