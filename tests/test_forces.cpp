@@ -102,8 +102,10 @@ class ClusterTest : public ::testing::Test {
  protected:
   void SetUp() override {
     Material m = kevlar_km2();
-    m.eos.mg.gamma = 0;
-    m.eos.mg.K3 = 0.2;  // exercise the cubic term too
+    MieGruneisen mg = m.eos.law<MieGruneisen>();
+    mg.gamma = 0;
+    mg.K3 = 0.2;  // exercise the cubic term too
+    m.eos = EquationOfState::of(mg);
     sim.materials = {m};
     sim.params.contact.damping_ratio = 0;
     sim.params.penalty.kappa = 0.3;
@@ -588,15 +590,14 @@ TEST(ContactPass, VectorisedOverlapsMatchTheOnePairFunctions) {
   EXPECT_GT(overlapping, 300u);  // dense enough: many blocks and vector tails
 }
 
-// compute_overlaps updates each Mie-Grueneisen or STF mixture particle's compression in a
-// staged, vectorised loop (CompressionStage), the polynomial law's one by one: each particle that
-// is due (its volume changed, or its energy changed since its last update) must get what
-// compression_update gives it alone (to a few units in the last place for Mie-Grueneisen, where
-// the compiler may place its fused multiply-adds differently: the same bits on the development
-// host; to rounding for the mixture, whose coefficients come in a batch; exactly for the
-// polynomial law), and the rest must be left as they were;
-// with the three laws, particles in compression and in tension, energies not zero, and (for the
-// staged laws) two materials mixed, whose particles must each take their own law's numbers.
+// compute_overlaps updates every particle's compression in a staged, vectorised loop
+// (CompressionStage, EquationOfState::compression_steps): each particle that is due (its volume
+// changed, or its energy changed since its last update) must get what compression_update gives it
+// alone (to a few units in the last place for Mie-Grueneisen and the polynomial law, where the
+// compiler may place its fused multiply-adds differently: the same bits on the development host;
+// to rounding for the mixture, whose coefficients come in a batch), and the rest must be left as
+// they were; with the three laws, particles in compression and in tension, energies not zero, and
+// two materials mixed, whose particles must each take their own law's numbers.
 // The pass on one thread and on two (other shares of the rows, other blocks, other stages) must
 // agree to the bit: no particle's rounding may depend on where it falls.
 TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
@@ -606,14 +607,13 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
   const Material mixture = stf_kevlar();
   const int threads = omp_get_max_threads();
   for (const Material& material : {mie, polynomial, mixture}) {
-    const bool vectorised = material.eos.kind != EosKind::polynomial;
     // the same state twice (the same draws), one for each thread count
     Simulation sims[2];
     ParticleState ref;
     ForceScratch ref_s;
     for (int t = 0; t < 2; ++t) {
       Simulation& sim = sims[t];
-      sim.materials = {material, vectorised ? steel_4340() : material};
+      sim.materials = {material, steel_4340()};
       sim.params.skin = 0.004;
       std::mt19937 rng(9);
       std::uniform_real_distribution<double> u(0, 1);
@@ -654,10 +654,10 @@ TEST(ContactPass, StagedCompressionUpdatesMatchTheOneParticleUpdate) {
     // (the mixture's coefficients come from a batch of table look-ups, MixtureEos::affine_batch,
     // the same numbers to rounding; its pressure a + b u is a difference of terms up to 1e4 times
     // larger at these states, so its tolerance is relative to a pressure of 1e-3 Mbar as well)
-    const bool mix = material.eos.kind == EosKind::mixture;
+    const bool mix = material.eos.as<MixtureEos>() != nullptr;
     const double rel = mix ? 1e-13 : 4e-16;
     const auto near = [&](double a, double b, double floor = 0.0) {
-      return vectorised ? std::abs(a - b) <= rel * (std::abs(b) + (mix ? floor : 0.0)) : a == b;
+      return std::abs(a - b) <= rel * (std::abs(b) + (mix ? floor : 0.0));
     };
     for (std::size_t i = 0; i < ref.size(); ++i) {
       if (ref.vol[i] != ref.vol_prev[i] || !ref_s.eos_current[i]) {

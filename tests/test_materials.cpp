@@ -14,9 +14,10 @@ using namespace weft;
 
 TEST(MieGruneisen, KevlarHandValues) {
   const Material k = kevlar_km2();
-  EXPECT_NEAR(k.eos.mg.K1, 0.415336608, 1e-9);   // 1.45 x 0.5352^2
-  EXPECT_NEAR(k.eos.mg.K2, k.eos.mg.K1, 1e-12);     // s = 1: K2 = K1 (2s - 1)
-  EXPECT_NEAR(k.eos.mg.K3, 0.0, 1e-12);          // s = 1: K3 = 0
+  const MieGruneisen& mg = k.eos.law<MieGruneisen>();
+  EXPECT_NEAR(mg.K1, 0.415336608, 1e-9);   // 1.45 x 0.5352^2
+  EXPECT_NEAR(mg.K2, mg.K1, 1e-12);     // s = 1: K2 = K1 (2s - 1)
+  EXPECT_NEAR(mg.K3, 0.0, 1e-12);          // s = 1: K3 = 0
   // mu = 0.1, u = 0: P = (K1 mu + K2 mu^2)(1 - Gamma mu / 2)
   EXPECT_NEAR(k.eos.pressure(0.1, 0.0), 0.0439358431, 1e-9);
   EXPECT_NEAR(k.youngs_modulus, 0.640, 5e-4);  // model.md: E = 0.640 Mbar
@@ -45,7 +46,7 @@ TEST(MieGruneisen, StiffnessIsTheDerivative) {
 // the pressure and stiffness of the laws themselves, in compression and tension, with and
 // without a reference energy.
 TEST(EquationOfState, AffineFormMatchesPressureAndStiffness) {
-  MieGruneisen shifted = steel_4340().eos.mg;
+  MieGruneisen shifted = steel_4340().eos.law<MieGruneisen>();
   shifted.u0 = 0.0004;
   for (const EquationOfState& eos : {kevlar_km2().eos, steel_4340().eos, EquationOfState::of(shifted),
                                      EquationOfState::of(PolynomialEos::silica_table_5_1()), stf_kevlar().eos}) {

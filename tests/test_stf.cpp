@@ -3,7 +3,9 @@
 // EquationOfState dispatch, and an STF scenario's fabric (mass with the fluid, Kevlar bars).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "core/units.hpp"
@@ -19,8 +21,9 @@ using namespace weft;
 namespace {
 std::vector<ConstituentLaw> stf_parts() {
   const Material k = kevlar_km2(), si = silica(), peg = peg200();
-  return {ConstituentLaw::of(k.eos.mg, k.specific_heat, "kevlar"), ConstituentLaw::of(si.eos.poly, si.specific_heat, "silica"),
-          ConstituentLaw::of(peg.eos.mg, peg.specific_heat, "peg200")};
+  return {ConstituentLaw::of(k.eos.law<MieGruneisen>(), k.specific_heat, "kevlar"),
+          ConstituentLaw::of(si.eos.law<PolynomialEos>(), si.specific_heat, "silica"),
+          ConstituentLaw::of(peg.eos.law<MieGruneisen>(), peg.specific_heat, "peg200")};
 }
 MixtureEos stf_mixture() {
   const auto f = stf_mass_fractions(1.25, 0.5);
@@ -57,7 +60,7 @@ TEST(PolynomialEos, SilicaMatchesHandComputedValues) {
   EXPECT_NEAR(e.stiffness(-0.05, 0.001), 1.05494349, 1e-13);
   // The library's silica carries it.
   const Material s = silica();
-  EXPECT_EQ(s.eos.kind, EosKind::polynomial);
+  ASSERT_NE(s.eos.as<PolynomialEos>(), nullptr);
   EXPECT_NEAR(s.eos.pressure(0.1, 0.002), 0.071932236, 1e-13);
   EXPECT_NEAR(s.density, 2.22, 0);
 }
@@ -78,8 +81,8 @@ TEST(MixtureEos, MassFractionsDensityAndHeatFromTheMassRatios) {
   EXPECT_NEAR(f[1], 0.1333333333, 1e-9);
   EXPECT_NEAR(f[2], 0.0666666667, 1e-9);
   const Material m = stf_kevlar();
-  ASSERT_EQ(m.eos.kind, EosKind::mixture);
-  const MixtureEos& mx = m.eos.mixture;
+  ASSERT_NE(m.eos.as<MixtureEos>(), nullptr);
+  const MixtureEos& mx = m.eos.law<MixtureEos>();
   // eq 5.28: (0.8/1.45 + 0.13333/2.22 + 0.06667/1.1239)^-1 (hand: 1.49008766)
   EXPECT_NEAR(mx.rho0(), 1.4900876619, 1e-9);
   EXPECT_NEAR(m.density, mx.rho0(), 0);
@@ -201,19 +204,54 @@ TEST(MixtureEos, AffineFormMatchesPressureAndStiffness) {
   }
 }
 
+// Each library material carries its own law, and every call gives that law's numbers; the batch
+// of affine forms is affine() at each compression; only the mixture has derived values to report.
 TEST(EquationOfState, DispatchesToEachLaw) {
   const Material k = kevlar_km2(), s = silica(), x = stf_kevlar();
-  EXPECT_EQ(k.eos.kind, EosKind::mie_gruneisen);
+  ASSERT_NE(k.eos.as<MieGruneisen>(), nullptr);
+  ASSERT_NE(s.eos.as<PolynomialEos>(), nullptr);
+  ASSERT_NE(x.eos.as<MixtureEos>(), nullptr);
+  EXPECT_EQ(k.eos.as<PolynomialEos>(), nullptr);
+  EXPECT_EQ(s.eos.as<MieGruneisen>(), nullptr);
+  EXPECT_EQ(x.eos.as<MieGruneisen>(), nullptr);
+  EXPECT_THROW(k.eos.law<MixtureEos>(), std::logic_error);
+  const MieGruneisen& mg = k.eos.law<MieGruneisen>();
+  const PolynomialEos& poly = s.eos.law<PolynomialEos>();
+  const MixtureEos& mix = x.eos.law<MixtureEos>();
   for (double mu : {-0.05, 0.1, 0.4}) {
-    EXPECT_EQ(k.eos.pressure(mu, 0.002), k.eos.mg.pressure(mu, 0.002));
-    EXPECT_EQ(k.eos.stiffness(mu, 0.002), k.eos.mg.stiffness(mu, 0.002));
-    EXPECT_EQ(s.eos.pressure(mu, 0.002), s.eos.poly.pressure(mu, 0.002));
-    EXPECT_EQ(x.eos.pressure(mu, 0.002), x.eos.mixture.pressure(mu, 0.002));
-    EXPECT_EQ(x.eos.clipped_pressure(mu, 0.002), std::max(0.0, x.eos.mixture.pressure(mu, 0.002)));
+    // (to rounding: the law inline here may place its fused multiply-adds otherwise than the
+    // adapter's copy of it)
+    EXPECT_DOUBLE_EQ(k.eos.pressure(mu, 0.002), mg.pressure(mu, 0.002));
+    EXPECT_DOUBLE_EQ(k.eos.stiffness(mu, 0.002), mg.stiffness(mu, 0.002));
+    EXPECT_DOUBLE_EQ(s.eos.pressure(mu, 0.002), poly.pressure(mu, 0.002));
+    EXPECT_DOUBLE_EQ(s.eos.stiffness(mu, 0.002), poly.stiffness(mu, 0.002));
+    EXPECT_DOUBLE_EQ(x.eos.pressure(mu, 0.002), mix.pressure(mu, 0.002));
+    EXPECT_DOUBLE_EQ(x.eos.clipped_pressure(mu, 0.002), std::max(0.0, mix.pressure(mu, 0.002)));
   }
-  EXPECT_EQ(x.eos.reference_density(), x.eos.mixture.rho0());
+  EXPECT_EQ(k.eos.reference_density(), 1.45);
+  EXPECT_EQ(s.eos.reference_density(), 2.22);
+  EXPECT_EQ(x.eos.reference_density(), mix.rho0());
   // The mixture is stiffer than neat Kevlar at the reference state (silica, Table 5.1's A1).
   EXPECT_GT(x.eos.stiffness(0, 0), k.eos.stiffness(0, 0));
+  // the batch (a count that is not a whole number of vectors)
+  const std::vector<double> mus{-0.3, -0.05, 0.0, 0.01, 0.1, 0.25, 0.4, 0.9, 1.7, 3.2, 0.033};
+  const std::size_t n = mus.size();
+  for (const Material* m : {&k, &s, &x}) {
+    std::vector<double> a(n), b(n), da(n), db(n);
+    m->eos.affine_batch(mus.data(), n, a.data(), b.data(), da.data(), db.data());
+    for (std::size_t q = 0; q < n; ++q) {
+      const AffineInEnergy c = m->eos.affine(mus[q]);
+      const double tol = 1e-13 * (std::abs(c.a) + std::abs(c.b) + std::abs(c.da) + std::abs(c.db));
+      EXPECT_NEAR(a[q], c.a, tol) << m->name << " mu " << mus[q];
+      EXPECT_NEAR(b[q], c.b, tol) << m->name << " mu " << mus[q];
+      EXPECT_NEAR(da[q], c.da, tol) << m->name << " mu " << mus[q];
+      EXPECT_NEAR(db[q], c.db, tol) << m->name << " mu " << mus[q];
+    }
+  }
+  EXPECT_EQ(k.eos.describe(), "");
+  EXPECT_EQ(s.eos.describe(), "");
+  EXPECT_EQ(x.eos.describe().rfind("mixture EOS (eqs 5.1-5.28): kevlar_km2 f 0.8000 phi 0.8221, silica f 0.1333", 0), 0u)
+      << x.eos.describe();
 }
 
 TEST(StfFabric, ScenarioBuildsTheTreatedFabric) {

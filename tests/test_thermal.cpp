@@ -83,7 +83,9 @@ TEST(Conduction, ConservesEnergyAndDrivesTemperaturesTogether) {
   // raises no pressure and they stay at rest.
   Simulation sim;
   Material m = kevlar_km2();
-  m.eos.mg.gamma = 0;
+  MieGruneisen mg = m.eos.law<MieGruneisen>();
+  mg.gamma = 0;
+  m.eos = EquationOfState::of(mg);
   sim.materials = {m};
   sim.params.contact.conductivity = 2e-8;
   for (int i = 0; i < 2; ++i) {

@@ -8,6 +8,7 @@
 
 #include "core/units.hpp"
 #include "interactions/ellipsoid_overlap.hpp"
+#include "materials/compression_step.hpp"
 #include "materials/tension_bar.hpp"
 
 namespace weft {
@@ -141,36 +142,6 @@ inline double bulk_stiffness(const ParticleState& p, std::size_t i, const Equati
 }
 }  // namespace
 
-namespace {
-// One compression step of a particle from V_prev to V (the trapezoidal predictor-corrector of
-// dU = -P dV): its energy, pressure and bulk stiffness -dP/dV. law_at(mu) gives the law at the
-// particle's compression (AffineLawAt: every law is affine in the energy at a fixed compression,
-// EquationOfState::affine): pressure(u), clipped at 0, and stiffness(u), dP/dmu.
-// compression_update and CompressionStage both take it, so the two cannot drift apart.
-struct CompressionStep {
-  double U, P, stiffness;
-};
-template <class LawAt>
-[[gnu::always_inline]] inline CompressionStep compression_step(double V, double V_prev, double V_ref, double mass,
-                                                               double P0, double U0, const LawAt& law_at) {
-  const double inv_V = 1.0 / V;
-  const double dV = V - V_prev;
-  const double mu = V_ref * inv_V - 1.0;
-  const double inv_m = 1.0 / mass;
-  const auto law = law_at(mu);
-  const double Pstar = law.pressure((U0 - P0 * dV) * inv_m);
-  const double U = U0 - 0.5 * (P0 + Pstar) * dV;
-  const double u = U * inv_m;
-  return {U, law.pressure(u), law.stiffness(u) * V_ref * inv_V * inv_V};  // -dP/dV = dP/dmu V_ref / V^2
-}
-// A law at one compression, from its affine form (one evaluation of the law per step).
-struct AffineLawAt {
-  AffineInEnergy c;
-  double pressure(double u) const { return std::max(0.0, c.a + c.b * u); }
-  double stiffness(double u) const { return c.da + c.db * u; }
-};
-}  // namespace
-
 void compression_update(ParticleState& p, std::size_t i, const EquationOfState& eos, ForceScratch& s) {
   const CompressionStep r = compression_step(p.vol[i], p.vol_prev[i], p.vol_ref[i], p.mass[i], p.pressure[i],
                                              p.internal_energy[i], [&](double mu) { return AffineLawAt{eos.affine(mu)}; });
@@ -182,18 +153,19 @@ void compression_update(ParticleState& p, std::size_t i, const EquationOfState& 
 }
 
 namespace {
-// The compression updates of the Mie-Grueneisen and STF mixture particles due in one block of
-// compute_overlaps (up to kCapacity; the polynomial law takes compression_update one by one):
-// staged, padded to whole vectors with copies of the first, and evaluated in one vectorised loop
-// (compression_step, as compression_update does; the mixture's coefficients first, for the whole
-// stage, by MixtureEos::affine_batch). One particle's update is a chain of two divisions and the
-// law's polynomials (the mixture's: a table look-up and a third division as well), which the
-// processor would overlap with only the next few particles' gathers if each were updated in
-// turn; staged, a whole vector of particles divides at once. Every update of these laws
-// takes this loop, whichever block and thread it falls in, so its rounding is the same for any
-// cut of the particles and any number of threads: a vectorised loop and a particle's own update
-// may place the compiler's fused multiply-adds differently (for Mie-Grueneisen the two give the
-// same bits on the development host; tests/test_forces.cpp checks the agreement).
+// The compression updates due in one block of compute_overlaps (up to kCapacity, all of one
+// law): staged, padded to whole vectors with copies of the first, and evaluated by the law's
+// batch (EquationOfState::compression_steps: one call for the stage, one vectorised loop of
+// compression_step, as compression_update does, with the law's coefficients inline or, for a law
+// with its own batch, first for the whole stage: MixtureEos::affine_batch). One particle's update
+// is a chain of two divisions and the law's polynomials (the mixture's: a table look-up and a
+// third division as well), which the processor would overlap with only the next few particles'
+// gathers if each were updated in turn; staged, a whole vector of particles divides at once.
+// Every update takes this loop, whichever block and thread it falls in, so its rounding is the
+// same for any cut of the particles and any number of threads: a vectorised loop and a particle's
+// own update may place the compiler's fused multiply-adds differently (for Mie-Grueneisen the two
+// give the same bits on the development host; tests/test_forces.cpp checks the agreement for
+// every law).
 struct CompressionStage {
   static constexpr std::size_t kLanes = 8, kCapacity = 256;
   std::size_t n = 0;
@@ -202,12 +174,13 @@ struct CompressionStage {
       mass[kCapacity + kLanes], P0[kCapacity + kLanes], U0[kCapacity + kLanes];
   const EquationOfState* law = nullptr;  // the staged particles' law (one at a time)
   alignas(64) double U[kCapacity + kLanes], P[kCapacity + kLanes], stiffness[kCapacity + kLanes];
-  // the STF mixture's affine form at each staged compression (MixtureEos::affine_batch)
+  // the law's compression and affine form at each staged particle, for a law that computes them
+  // for the whole stage first (CompressionBatch)
   alignas(64) double mu[kCapacity + kLanes], a[kCapacity + kLanes], b[kCapacity + kLanes], da[kCapacity + kLanes],
       db[kCapacity + kLanes];
 
-  // Particle i, whose law is `of` (Mie-Grueneisen or the mixture), staged (the stage applied first
-  // where it is full or holds another law's particles).
+  // Particle i, whose law is `of`, staged (the stage applied first where it is full or holds
+  // another law's particles).
   void add(ParticleState& p, ForceScratch& s, std::size_t i, const EquationOfState& of) {
     if (n == kCapacity || (n > 0 && law != &of)) apply(p, s);
     law = &of;
@@ -223,27 +196,7 @@ struct CompressionStage {
     for (std::size_t c = n; c < padded; ++c) {
       V[c] = V[0]; V_prev[c] = V_prev[0]; V_ref[c] = V_ref[0]; mass[c] = mass[0]; P0[c] = P0[0]; U0[c] = U0[0];
     }
-    // The steps, with law_at(c, mu) the staged particle c's law at its compression mu.
-    auto steps = [&](const auto& law_at) {
-#pragma omp simd simdlen(8)
-      for (std::size_t c = 0; c < padded; ++c) {
-        const CompressionStep r = compression_step(V[c], V_prev[c], V_ref[c], mass[c], P0[c], U0[c],
-                                                   [&](double mu) { return law_at(c, mu); });
-        U[c] = r.U;
-        P[c] = r.P;
-        stiffness[c] = r.stiffness;
-      }
-    };
-    if (law->kind == EosKind::mixture) {
-      // the law's coefficients first (its table look-ups over the stage), then the steps
-#pragma omp simd simdlen(8)
-      for (std::size_t c = 0; c < padded; ++c) mu[c] = V_ref[c] / V[c] - 1.0;
-      law->mixture.affine_batch(mu, padded, a, b, da, db);
-      steps([&](std::size_t c, double) { return AffineLawAt{{a[c], b[c], da[c], db[c]}}; });
-    } else {
-      const MieGruneisen L = law->mg;  // (a local copy: loads through a pointer do not vectorise)
-      steps([&](std::size_t, double mu) { return AffineLawAt{L.affine(mu)}; });
-    }
+    law->compression_steps({padded, V, V_prev, V_ref, mass, P0, U0, U, P, stiffness, mu, a, b, da, db});
     for (std::size_t c = 0; c < n; ++c) {
       const std::size_t i = static_cast<std::size_t>(index[c]);
       p.internal_energy[i] = U[c];
@@ -372,18 +325,10 @@ void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw
       // most of the fabric touches nothing). The caller does it.
       return materials && (p.vol[i] != p.vol_prev[i] || !s.eos_current[i]);
     };
-    // A particle's compression update, once its volume is known: staged where its law is
-    // Mie-Grueneisen or the mixture (CompressionStage; the stage is applied after the block), now
-    // otherwise.
+    // A particle's compression update, once its volume is known: staged (CompressionStage; the
+    // stage is applied after the block).
     CompressionStage stage;  // (on the thread's stack: 47 KB)
-    auto compress = [&](std::size_t i) {
-      const EquationOfState& eos = (*materials)[p.material[i]].eos;
-      if (eos.kind == EosKind::polynomial) {
-        compression_update(p, i, eos, s);
-        return;
-      }
-      stage.add(p, s, i, eos);
-    };
+    auto compress = [&](std::size_t i) { stage.add(p, s, i, (*materials)[p.material[i]].eos); };
     constexpr std::size_t kOverlapLanes = 8;
     constexpr std::size_t kCandidateAhead = 64, kStageAhead = 16;  // software prefetch distances
     const std::int32_t* up_i = nl.upper_i();

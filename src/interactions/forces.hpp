@@ -259,7 +259,8 @@ void update_angular_velocities(const ParticleState& p, ForceScratch& s);
 // Pass 1: overlaps of every listed pair, and each particle's current volume (model.md):
 //   V_i = V_free_i - share * sum_j O_ij.
 // With materials given, each particle's compression work, pressure and bulk stiffness follow at
-// once from its new volume (compression_update), in the same loop.
+// once from its new volume (compression_update's step, for a block's particles at once), in the
+// same loop.
 void compute_overlaps(ParticleState& p, const NeighborList& nl, const ContactLaw& law, ForceScratch& s,
                       const std::vector<Material>* materials = nullptr);
 // Compression work of particle i: dU = -P dV, trapezoidal in P (predictor-corrector), then the

@@ -43,7 +43,7 @@ Material aluminium_6061_t6() {
 // ([43] p.2), G = 0.310 Mbar ([7]), melt 1983 K ([110]), c_v 0.0073 Mbar cm^3/(g kK) ([43]),
 // expansion 0.00166 per kK ([43]). No yield stress is given (0). Its equation of state is the
 // seven-term polynomial of eq 5.45 with Table 5.1's coefficients (Hare & Managan 2006, [43]),
-// not the Mie-Grueneisen form; `mg` is filled from c0 and s for reference only.
+// not the Mie-Grueneisen form (c0 and s are kept in the record for reference only).
 Material silica() {
   Material m = make("silica", 2.22, 0.596, 1.0, 0.0377, 0.310, 0.0, 1983, 0.0073, 0.00166);
   m.eos = EquationOfState::of(PolynomialEos::silica_table_5_1());
@@ -59,9 +59,9 @@ Material peg200() { return make("peg200", 1.1239, 0.1658, 1.55, 0.9092, 0.0, 0.0
 Material stf_kevlar(const StfComposition& c, double bingham_yield_stress_mbar) {
   const std::array<double, 3> f = stf_mass_fractions(c.alpha, c.beta);  // eqs 5.6-5.8: 0.8000, 0.1333, 0.0667
   const Material k = kevlar_km2(), si = silica(), peg = peg200();
-  MixtureEos mix({ConstituentLaw::of(k.eos.mg, k.specific_heat, k.name),
-                  ConstituentLaw::of(si.eos.poly, si.specific_heat, si.name),
-                  ConstituentLaw::of(peg.eos.mg, peg.specific_heat, peg.name)},
+  MixtureEos mix({ConstituentLaw::of(k.eos.law<MieGruneisen>(), k.specific_heat, k.name),
+                  ConstituentLaw::of(si.eos.law<PolynomialEos>(), si.specific_heat, si.name),
+                  ConstituentLaw::of(peg.eos.law<MieGruneisen>(), peg.specific_heat, peg.name)},
                  {f[0], f[1], f[2]});
   // The yarn's elastic constants, strength and melt/char temperature stay Kevlar's (the fluid
   // carries no tension and the fibre chars at 700 K; PEG's 208 K is its freezing point).

@@ -55,6 +55,7 @@ struct MieGruneisen {
     return {h * f - gamma * rho0 * (1.0 + mu) * u0, gamma * rho0 * (1.0 + mu),
             hugoniot_slope(mu) * f - 0.5 * gamma * h - gamma * rho0 * u0, gamma * rho0};
   }
+  constexpr double reference_density() const { return rho0; }
 };
 
 }  // namespace weft

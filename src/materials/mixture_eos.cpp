@@ -5,6 +5,10 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
+#include "core/units.hpp"
+
 namespace weft {
 
 double ConstituentLaw::isentrope_theta(double mu) const {
@@ -178,6 +182,15 @@ double MixtureEos::temperature(double mu, double u, double T0) const {
   const double X = (u - Us) / W;  // = T0 (exp(sigma) - 1)
   // eq 5.26 with T_k = theta_k (T0 + X): T = (T0 + X) sum_k f_k c_vk theta_k / c_v
   return (T0 + X) * W / cv_;
+}
+
+std::string MixtureEos::describe() const {
+  std::string parts;
+  for (int k = 0; k < n_; ++k)
+    parts += fmt::format("{}{} f {:.4f} phi {:.4f}", k ? ", " : "", law_[k].name, f_[k], phi_[k]);
+  return fmt::format("mixture EOS (eqs 5.1-5.28): {} | rho0 {:.5f} g/cm3, c_v {:.6f} Mbar cm3/(g kK), bulk modulus "
+                     "{:.5f} Mbar",
+                     parts, rho0_, cv_ / units::per_kilokelvin_to_per_kelvin, stiffness(0.0, 0.0));
 }
 
 }  // namespace weft

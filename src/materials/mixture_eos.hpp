@@ -100,6 +100,7 @@ class MixtureEos {
   double mass_fraction(int k) const { return f_[k]; }
   double volume_fraction(int k) const { return phi_[k]; }
   double rho0() const { return rho0_; }          // eq 5.28
+  double reference_density() const { return rho0_; }
   double specific_heat() const { return cv_; }   // eq 5.15
 
   // The constituents' specific energies u_k at (mu, u) (the split described above); optionally
@@ -127,6 +128,10 @@ class MixtureEos {
   double temperature(double mu, double u, double T0) const;
   // Mixture energy on the reference isentrope, U_s(mu) = sum_k f_k u_sk(mu).
   double isentrope_energy(double mu) const;
+  // The derived values in one line, for the run's log: each constituent's mass and volume
+  // fraction (eqs 5.6-5.8, 5.19), rho0 (eq 5.28), c_v (eq 5.15) and the bulk modulus at the
+  // reference state, dP/dmu at mu = 0, u = 0.
+  std::string describe() const;
 
  private:
   struct Lookup {

@@ -43,6 +43,7 @@ struct PolynomialEos {
   constexpr AffineInEnergy affine(double mu) const {
     return {cold(mu), energy_coefficient(mu), cold_slope(mu), energy_coefficient_slope(mu)};
   }
+  constexpr double reference_density() const { return rho0; }
 };
 
 }  // namespace weft

@@ -435,16 +435,8 @@ void announce(const Scenario& s, const Simulation& sim, int threads) {
                  sim.params.strength.modulus, sim.params.strength.gauge_length_cm, s.physics.strength_seed,
                  n ? sum / n : 0.0, lo, hi, n);
     }
-    if (fm.eos.kind == EosKind::mixture) {
-      const MixtureEos& mx = fm.eos.mixture;
-      std::string parts;
-      for (int k = 0; k < mx.parts(); ++k)
-        parts += fmt::format("{}{} f {:.4f} phi {:.4f}", k ? ", " : "", mx.part(k).name, mx.mass_fraction(k),
-                             mx.volume_fraction(k));
-      fmt::print(stderr, "weft: mixture EOS (eqs 5.1-5.28): {} | rho0 {:.5f} g/cm3, c_v {:.6f} Mbar cm3/(g kK), "
-                 "bulk modulus {:.5f} Mbar\n",
-                 parts, mx.rho0(), mx.specific_heat() / units::per_kilokelvin_to_per_kelvin, mx.stiffness(0.0, 0.0));
-    }
+    // the fabric's law, where it has derived values to report (the STF mixture's)
+    if (const std::string eos = fm.eos.describe(); !eos.empty()) fmt::print(stderr, "weft: {}\n", eos);
 }
 }  // namespace
 
