@@ -5,7 +5,7 @@
 //   PolynomialEos  eq 5.45 (silica, Table 5.1)
 //   MixtureEos     eqs 5.1-5.28 (STF Kevlar: Kevlar + silica + PEG 200)
 // EquationOfState::of(law) is the one place a law becomes an equation of state: it compiles the
-// adapter below for that law. The loops that apply
+// adapter below for that law (ARCHITECTURE.md "Adding an equation of state"). The loops that apply
 // a law never name it: the compression stage makes one virtual call per block of particles
 // (compression_steps), whose loop is the law's own, compiled with the law's functions inline; the
 // scalar calls (pressure, stiffness, affine) are one virtual call each, outside the time step's
