@@ -577,8 +577,10 @@ PlotResult make_plots(const nlohmann::json& data, const std::string& out_dir) {
 // Report
 // ---------------------------------------------------------------------------------------------
 
-std::string report_markdown(const ReferenceData& data, const std::vector<ValidationCase>& cases,
-                            const std::vector<SuiteErrors>& errors, const PlotResult& plots, const ReportInfo& info) {
+namespace {
+// The report's sections, in order.
+std::string report_header(const ReferenceData& data, const std::vector<ValidationCase>& cases,
+                          const ReportInfo& info) {
   std::string md;
   const auto add = [&](const std::string& s) { md += s; };
   add("# weft validation report\n\n");
@@ -598,6 +600,12 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
   }
   add("\n\n");
 
+  return md;
+}
+
+std::string report_resolution(const std::vector<ValidationCase>& cases, const ReportInfo& info) {
+  std::string md;
+  const auto add = [&](const std::string& s) { md += s; };
   add("## Resolution\n\n");
   add(fmt::format("Resolution **{}**. ", info.resolution.name));
   // fabric.yarn_scale changes the resolution, not the physics: stated as such.
@@ -662,6 +670,12 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
                   "upper bound of its residual velocity) and left out of the mean errors.\n\n",
                   ends.empty() ? std::string("their end time") : ends));
 
+  return md;
+}
+
+std::string report_errors(const std::vector<SuiteErrors>& errors) {
+  std::string md;
+  const auto add = [&](const std::string& s) { md += s; };
   add("## Errors\n\n");
   if (errors.empty()) add("No case was selected.\n\n");
   else {
@@ -679,6 +693,12 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
     add("\n");
   }
 
+  return md;
+}
+
+std::string report_cases(const std::vector<ValidationCase>& cases) {
+  std::string md;
+  const auto add = [&](const std::string& s) { md += s; };
   add("## Cases\n\n");
   add("Velocities in m/s. `target` is the correlation (FSP) or the experiment (Al cylinder); wall time is the run's "
       "own.\n\n");
@@ -705,7 +725,8 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
     if (c.status == "not_available") notes.push_back(fmt::format("`{}` not available: {}", c.id, c.message));
     if (c.has_weft_result() && c.outcome == "in_contact_at_end")
       notes.push_back(fmt::format("`{}` was still in contact at {:.1f} us, at {:.1f} m/s, with {} fabric particle{} "
-                                  "failed; a longer end time (`--end-time-us`) would decide it",
+                                  "failed; a longer end time (`--end-time-us`, or `--extend-until-us` to carry it "
+                                  "on) would decide it",
                                   c.id, c.simulated_us, c.vr_weft_m_s, c.failed_particles,
                                   c.failed_particles == 1 ? "" : "s"));
     if (c.status == "failed") notes.push_back(fmt::format("`{}` failed: {} (see `{}/run.log`)", c.id, c.message, c.run_dir));
@@ -727,6 +748,12 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
     add("\n");
   }
 
+  return md;
+}
+
+std::string report_plots(const PlotResult& plots) {
+  std::string md;
+  const auto add = [&](const std::string& s) { md += s; };
   add("## Plots\n\n");
   if (plots.made) {
     add("Residual vs impact velocity per FSP layer count (as the reference's Figures 4.5-4.7: experiments, "
@@ -740,6 +767,14 @@ std::string report_markdown(const ReferenceData& data, const std::vector<Validat
     add(fmt::format("**No plots:** {}.\n\n", plots.message));
   }
   return md;
+}
+
+}  // namespace
+
+std::string report_markdown(const ReferenceData& data, const std::vector<ValidationCase>& cases,
+                            const std::vector<SuiteErrors>& errors, const PlotResult& plots, const ReportInfo& info) {
+  return report_header(data, cases, info) + report_resolution(cases, info) + report_errors(errors) +
+         report_cases(cases) + report_plots(plots);
 }
 
 nlohmann::json to_json(const ValidationCase& c) {

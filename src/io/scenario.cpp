@@ -211,6 +211,202 @@ Scenario scenario_from_file(const std::string& path, const std::vector<std::stri
   return s;
 }
 
+namespace {
+// [fabric]
+void read_fabric(const toml::table& root, const std::string& source, Scenario& s, bool reference_model) {
+  const toml::table* ft = root["fabric"].as_table();
+  TableReader r(ft, source, "fabric");
+  r.choice("preset", s.fabric.preset, {"style706"});
+  s.fabric.spec = fabric_preset(s.fabric.preset);
+  if (reference_model) s.fabric.spec.mass_model = "ellipsoid";  // the reference's particle mass (model.md)
+  r.get("layers", s.fabric.layers, 1, 64);
+  r.choice("treatment", s.fabric.treatment, {"neat", "stf"});
+  r.get("multilayer_as_one", s.fabric.multilayer_as_one, 1, 36);
+  r.get("yarn_scale", s.fabric.yarn_scale, 1, 8);
+  r.get("pair_bars", s.fabric.pair_bars);
+  r.get("thickness_cm", s.fabric.spec.thickness_cm, 0.0, 1.0, true);
+  r.get("crimp", s.fabric.spec.crimp, 0.0, 0.5, true);
+  r.get("porosity", s.fabric.spec.porosity, 0.0, 0.95);
+  r.get("areal_density_g_cm2", s.fabric.spec.areal_density_g_cm2, 0.0, 10.0, true);
+  r.get("fiber_density_g_cm3", s.fabric.spec.fiber_density_g_cm3, 0.0, 30.0, true);
+  r.choice("mass_model", s.fabric.spec.mass_model, {"areal_density", "ellipsoid"});
+  r.finish();
+  if (s.fabric.yarn_scale > 1 && s.fabric.spec.mass_model == "ellipsoid") {
+    const bool given = ft && ft->contains("mass_model");
+    throw InputError(fmt::format(
+        "{}: fabric.yarn_scale = {} needs fabric.mass_model = \"areal_density\", and {} (the ellipsoid's mass "
+        "would grow with the scale)",
+        source, s.fabric.yarn_scale,
+        given ? "fabric.mass_model is \"ellipsoid\""
+              : "physics.model = \"reference\" makes it \"ellipsoid\" unless it is set"));
+  }
+}
+
+// [target]
+void read_target(const toml::table& root, const std::string& source, Scenario& s) {
+  TableReader r(root["target"].as_table(), source, "target");
+  r.choice("fixture", s.target.fixture,
+           {"strip_two_fixed_two_free", "strip_two_clamped_two_free", "clamped_circle", "strip_across_circle"});
+  if (s.target.fixture == "strip_two_clamped_two_free") { s.target.width_cm = 10.16; s.target.span_cm = 20.32; }
+  if (s.target.fixture == "clamped_circle") s.target.width_cm = 0;  // the circle plus the clamp band
+  if (s.target.fixture == "strip_across_circle") { s.target.width_cm = 10.16; s.target.diameter_cm = 20.32; }
+  r.get("width_cm", s.target.width_cm, 0.0, 100.0);
+  r.get("span_cm", s.target.span_cm, 0.0, 100.0, true);
+  r.get("diameter_cm", s.target.diameter_cm, 0.0, 100.0, true);
+  r.get("clamp_width_cm", s.target.clamp_width_cm, 0.0, 10.0, true);
+  r.choice("clamp", s.target.clamp, {"fixed", "friction"});
+  r.get("clamp_pressure_mpa", s.target.clamp_pressure_mpa, 0.0, 1e4);
+  r.get("clamp_friction_coefficient", s.target.clamp_friction_coefficient, 0.0, 5.0);
+  r.finish();
+  if (s.target.clamp == "friction" && !(s.target.clamp_pressure_mpa > 0))
+    throw InputError(fmt::format("{}: target.clamp = \"friction\" needs target.clamp_pressure_mpa > 0 (the plates' "
+                                 "pressure on the fabric)", source));
+  if (s.target.fixture != "clamped_circle" && !(s.target.width_cm > 0))
+    throw InputError(fmt::format("{}: target.width_cm must be > 0", source));
+  if (s.target.fixture == "strip_across_circle" && !(s.target.width_cm < s.target.diameter_cm))
+    throw InputError(fmt::format("{}: target.width_cm ({} cm) must be less than target.diameter_cm ({} cm) for a "
+                                 "strip_across_circle (a wider strip is a clamped_circle)",
+                                 source, s.target.width_cm, s.target.diameter_cm));
+}
+
+// [projectile]
+void read_projectile(const toml::table& root, const std::string& source, Scenario& s) {
+  const toml::table* pt = root["projectile"].as_table();
+  TableReader r(pt, source, "projectile");
+  r.choice("preset", s.projectile.preset, projectile_preset_names());
+  const ProjectilePreset pp = projectile_preset(s.projectile.preset);
+  s.projectile.shape = pp.shape; s.projectile.material = pp.material; s.projectile.mass_g = pp.mass_g;
+  s.projectile.diameter_cm = pp.diameter_cm; s.projectile.length_cm = pp.length_cm;
+  s.projectile.strike = pp.strike;
+  if (pp.chisel_angle_deg > 0) {
+    s.projectile.chisel_angle_deg = pp.chisel_angle_deg;
+    s.projectile.chisel_flat_cm = pp.chisel_flat_cm;
+  }
+  r.choice("shape", s.projectile.shape, {"flat_cylinder", "chisel_cylinder"});
+  r.choice("material", s.projectile.material, {"steel_4340", "al_6061_t6"});
+  r.get("mass_g", s.projectile.mass_g, 0.0, 1e4, true);
+  r.get("diameter_cm", s.projectile.diameter_cm, 0.0, 100.0, true);
+  r.get("length_cm", s.projectile.length_cm, 0.0, 100.0);
+  r.choice("strike", s.projectile.strike, {"end", "edge"});
+  r.get("chisel_angle_deg", s.projectile.chisel_angle_deg, 0.0, 85.0, true);
+  r.get("chisel_flat_cm", s.projectile.chisel_flat_cm, 0.0, 100.0);
+  r.get("velocity_m_s", s.projectile.velocity_m_s, 0.0, 5000.0, true);
+  r.get("obliquity_deg", s.projectile.obliquity_deg, 0.0, 80.0);
+  r.get("yaw_deg", s.projectile.yaw_deg, -90.0, 90.0);
+  r.get("roll_deg", s.projectile.roll_deg, -360.0, 360.0);
+  r.get("spin", s.projectile.spin);
+  r.get("spin_turns_per_cm", s.projectile.spin_turns_per_cm, 0.0, 10.0);
+  r.get("surface_spacing_cm", s.projectile.surface_spacing_cm, 0.0, 1.0);
+  r.get("standoff_cm", s.projectile.standoff_cm, 0.0, 10.0);
+  r.finish();
+  // Spin: spin = true alone takes the FSP barrel's 1:16 in twist (seed 2.3); a twist alone
+  // switches spin on; spin = false with a twist is a contradiction.
+  const bool spin_given = pt && pt->contains("spin"), twist_given = pt && pt->contains("spin_turns_per_cm");
+  if (twist_given && s.projectile.spin_turns_per_cm > 0) {
+    if (spin_given && !s.projectile.spin)
+      throw InputError(fmt::format("{}: projectile.spin_turns_per_cm = {} contradicts projectile.spin = false", source,
+                                   s.projectile.spin_turns_per_cm));
+    s.projectile.spin = true;
+  } else if (twist_given && s.projectile.spin) {
+    throw InputError(fmt::format("{}: projectile.spin_turns_per_cm must be > 0 when projectile.spin = true", source));
+  }
+  if (s.projectile.spin && !twist_given) s.projectile.spin_turns_per_cm = 1.0 / (16.0 * units::inch_to_cm);
+  if (!s.projectile.spin) s.projectile.spin_turns_per_cm = 0;
+  if (s.projectile.shape == "chisel_cylinder" && !(s.projectile.chisel_flat_cm < s.projectile.diameter_cm))
+    throw InputError(fmt::format("{}: projectile.chisel_flat_cm ({} cm) must be less than the diameter ({} cm)", source,
+                                 s.projectile.chisel_flat_cm, s.projectile.diameter_cm));
+}
+
+// [physics]
+void read_physics(const toml::table& root, const std::string& source, Scenario& s, bool reference_model,
+                  const std::vector<std::string>& models) {
+  const toml::table* pt = root["physics"].as_table();
+  TableReader r(pt, source, "physics");
+  r.choice("model", s.physics.model, models);  // (read first, above)
+  r.get("rotational_kappa", s.physics.rotational_kappa, 0.0, 100.0);
+  r.get("contact_damping_ratio", s.physics.contact_damping_ratio, 0.0, 2.0);
+  r.get("overlap_share", s.physics.overlap_share, 0.0, 1.0, true);
+  r.get("damage_steps", s.physics.damage_steps, 1, 100000);
+  r.get("rate_dependent_failure", s.physics.rate_dependent_failure);
+  r.get("failure_strain", s.physics.failure_strain, 0.0, 1.0);
+  r.get("failure_strain_max", s.physics.failure_strain_max, 0.0, 1.0);
+  r.get("strain_rate_gamma_us", s.physics.strain_rate_gamma_us, 0.0, 1e6);
+  r.get("threshold_strain_rate_per_s", s.physics.threshold_strain_rate_per_s, 0.0, 1e12);
+  r.get("melt_failure", s.physics.melt_failure);
+  r.choice("strength_scatter", s.physics.strength_scatter, {"none", "weibull"});
+  r.get("strength_weibull_modulus", s.physics.strength_weibull_modulus, 1.0, 1000.0);
+  r.get("strength_gauge_length_cm", s.physics.strength_gauge_length_cm, 0.0, 1e4);
+  r.get("strength_seed", s.physics.strength_seed, 0, 2147483647);
+  r.get("initial_temperature_k", s.physics.initial_temperature_k, 0.0, 5000.0, true);
+  if (reference_model) s.physics.friction_law = "reference";  // eqs 5.30-5.40 as printed
+  r.choice("friction_law", s.physics.friction_law, {"coulomb", "reference"});
+  // The law's own defaults: the reference law has no coefficient, and its stick mass is
+  // min(m_i, m_j) (eq 5.35).
+  const bool reference_law = s.physics.friction_law == "reference";
+  if (reference_law) {
+    s.physics.friction_coefficient = 0;
+    s.physics.friction_stick_mass = "minimum";
+  }
+  r.get("friction_coefficient", s.physics.friction_coefficient, 0.0, 5.0);
+  if (reference_law && s.physics.friction_coefficient > 0)
+    throw InputError(fmt::format("{}: key 'physics.friction_coefficient' = {} is the Coulomb law's, and "
+                                 "physics.friction_law = \"reference\"{} has none (set it to 0 or remove it)",
+                                 where(source, pt->get("friction_coefficient")->source()),
+                                 s.physics.friction_coefficient,
+                                 pt->contains("friction_law") ? "" : " (from physics.model = \"reference\")"));
+  r.get("friction_stress_mpa", s.physics.friction_stress_mpa, 0.0, 1e5);
+  r.get("thermal_conductivity_w_mk", s.physics.thermal_conductivity_w_mk, 0.0, 1e6);
+  r.get("bingham_yield_stress_mpa", s.physics.bingham_yield_stress_mpa, 0.0, 1e5);
+  r.choice("friction_stick_mass", s.physics.friction_stick_mass, {"effective", "minimum"});
+  r.finish();
+}
+
+// [run]
+void read_run(const toml::table& root, const std::string& source, Scenario& s) {
+  TableReader r(root["run"].as_table(), source, "run");
+  r.get("end_time_us", s.run.end_time_us, 0.0, 1e6, true);
+  r.get("threads", s.run.threads, 0, kMaxThreads);
+  r.get("time_step_safety", s.run.time_step_safety, 0.0, 1.0, true);
+  r.get("skin_cm", s.run.skin_cm, 0.0, 1.0, true);
+  r.get("skin_speed_steps", s.run.skin_speed_steps, 0.0, 1000.0);
+  r.get("stop_when_decided", s.run.stop_when_decided);
+  r.get("energy_tolerance", s.run.energy_tolerance, 0.0, 10.0, true);
+  r.finish();
+}
+
+// [output]
+void read_output(const toml::table& root, const std::string& source, Scenario& s) {
+  TableReader r(root["output"].as_table(), source, "output");
+  r.get("snapshot_interval_us", s.output.snapshot_interval_us, 0.0, 1e6);
+  r.get("history_interval_us", s.output.history_interval_us, 0.0, 1e6, true);
+  r.get("checkpoint_interval_us", s.output.checkpoint_interval_us, 0.0, 1e6);
+  r.finish();
+}
+
+// A projectile must fit through the free fabric (its silhouette on the fabric plane, with yaw
+// and obliquity, about its centre, which is over the centre of the target).
+void check_projectile_fits(const std::string& source, const Scenario& s) {
+  try {
+    (void)projectile_surface_points(projectile_spec_of(s));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(fmt::format("{}: {} (projectile.surface_spacing_cm = {:.4g} cm)", source, e.what(),
+                                 s.projectile.surface_spacing_cm));
+  }
+  const ProjectileFootprint fp = projectile_footprint(projectile_spec_of(s));
+  const std::string& fx = s.target.fixture;
+  const bool circle = fx == "clamped_circle" || fx == "strip_across_circle";
+  if (circle && 2.0 * fp.radius >= s.target.diameter_cm)
+    throw InputError(fmt::format("{}: the projectile (silhouette {:.4g} cm across) is larger than the aperture "
+                                 "(target.diameter_cm = {} cm)", source, 2.0 * fp.radius, s.target.diameter_cm));
+  if (fx != "clamped_circle" && 2.0 * fp.half_y >= s.target.width_cm)
+    throw InputError(fmt::format("{}: the projectile (silhouette {:.4g} cm across the strip) is wider than the strip "
+                                 "(target.width_cm = {} cm)", source, 2.0 * fp.half_y, s.target.width_cm));
+  if (!circle && 2.0 * fp.half_x >= s.target.span_cm)
+    throw InputError(fmt::format("{}: the projectile (silhouette {:.4g} cm along the strip) is larger than the free span "
+                                 "(target.span_cm = {} cm)", source, 2.0 * fp.half_x, s.target.span_cm));
+}
+}  // namespace
+
 Scenario scenario_from_string(const std::string& text, const std::string& source,
                               const std::vector<std::string>& overrides) {
   toml::table root;
@@ -243,185 +439,14 @@ Scenario scenario_from_string(const std::string& text, const std::string& source
   const std::vector<std::string> models = {"weft", "reference"};
   TableReader(root["physics"].as_table(), source, "physics").choice("model", s.physics.model, models);
   const bool reference_model = s.physics.model == "reference";
-  {  // [fabric]
-    const toml::table* ft = root["fabric"].as_table();
-    TableReader r(ft, source, "fabric");
-    r.choice("preset", s.fabric.preset, {"style706"});
-    s.fabric.spec = fabric_preset(s.fabric.preset);
-    if (reference_model) s.fabric.spec.mass_model = "ellipsoid";  // the reference's particle mass (model.md)
-    r.get("layers", s.fabric.layers, 1, 64);
-    r.choice("treatment", s.fabric.treatment, {"neat", "stf"});
-    r.get("multilayer_as_one", s.fabric.multilayer_as_one, 1, 36);
-    r.get("yarn_scale", s.fabric.yarn_scale, 1, 8);
-    r.get("pair_bars", s.fabric.pair_bars);
-    r.get("thickness_cm", s.fabric.spec.thickness_cm, 0.0, 1.0, true);
-    r.get("crimp", s.fabric.spec.crimp, 0.0, 0.5, true);
-    r.get("porosity", s.fabric.spec.porosity, 0.0, 0.95);
-    r.get("areal_density_g_cm2", s.fabric.spec.areal_density_g_cm2, 0.0, 10.0, true);
-    r.get("fiber_density_g_cm3", s.fabric.spec.fiber_density_g_cm3, 0.0, 30.0, true);
-    r.choice("mass_model", s.fabric.spec.mass_model, {"areal_density", "ellipsoid"});
-    r.finish();
-    if (s.fabric.yarn_scale > 1 && s.fabric.spec.mass_model == "ellipsoid") {
-      const bool given = ft && ft->contains("mass_model");
-      throw InputError(fmt::format(
-          "{}: fabric.yarn_scale = {} needs fabric.mass_model = \"areal_density\", and {} (the ellipsoid's mass "
-          "would grow with the scale)",
-          source, s.fabric.yarn_scale,
-          given ? "fabric.mass_model is \"ellipsoid\""
-                : "physics.model = \"reference\" makes it \"ellipsoid\" unless it is set"));
-    }
-  }
-  {  // [target]
-    TableReader r(root["target"].as_table(), source, "target");
-    r.choice("fixture", s.target.fixture,
-             {"strip_two_fixed_two_free", "strip_two_clamped_two_free", "clamped_circle", "strip_across_circle"});
-    if (s.target.fixture == "strip_two_clamped_two_free") { s.target.width_cm = 10.16; s.target.span_cm = 20.32; }
-    if (s.target.fixture == "clamped_circle") s.target.width_cm = 0;  // the circle plus the clamp band
-    if (s.target.fixture == "strip_across_circle") { s.target.width_cm = 10.16; s.target.diameter_cm = 20.32; }
-    r.get("width_cm", s.target.width_cm, 0.0, 100.0);
-    r.get("span_cm", s.target.span_cm, 0.0, 100.0, true);
-    r.get("diameter_cm", s.target.diameter_cm, 0.0, 100.0, true);
-    r.get("clamp_width_cm", s.target.clamp_width_cm, 0.0, 10.0, true);
-    r.choice("clamp", s.target.clamp, {"fixed", "friction"});
-    r.get("clamp_pressure_mpa", s.target.clamp_pressure_mpa, 0.0, 1e4);
-    r.get("clamp_friction_coefficient", s.target.clamp_friction_coefficient, 0.0, 5.0);
-    r.finish();
-    if (s.target.clamp == "friction" && !(s.target.clamp_pressure_mpa > 0))
-      throw InputError(fmt::format("{}: target.clamp = \"friction\" needs target.clamp_pressure_mpa > 0 (the plates' "
-                                   "pressure on the fabric)", source));
-    if (s.target.fixture != "clamped_circle" && !(s.target.width_cm > 0))
-      throw InputError(fmt::format("{}: target.width_cm must be > 0", source));
-    if (s.target.fixture == "strip_across_circle" && !(s.target.width_cm < s.target.diameter_cm))
-      throw InputError(fmt::format("{}: target.width_cm ({} cm) must be less than target.diameter_cm ({} cm) for a "
-                                   "strip_across_circle (a wider strip is a clamped_circle)",
-                                   source, s.target.width_cm, s.target.diameter_cm));
-  }
-  {  // [projectile]
-    const toml::table* pt = root["projectile"].as_table();
-    TableReader r(pt, source, "projectile");
-    r.choice("preset", s.projectile.preset, projectile_preset_names());
-    const ProjectilePreset pp = projectile_preset(s.projectile.preset);
-    s.projectile.shape = pp.shape; s.projectile.material = pp.material; s.projectile.mass_g = pp.mass_g;
-    s.projectile.diameter_cm = pp.diameter_cm; s.projectile.length_cm = pp.length_cm;
-    s.projectile.strike = pp.strike;
-    if (pp.chisel_angle_deg > 0) {
-      s.projectile.chisel_angle_deg = pp.chisel_angle_deg;
-      s.projectile.chisel_flat_cm = pp.chisel_flat_cm;
-    }
-    r.choice("shape", s.projectile.shape, {"flat_cylinder", "chisel_cylinder"});
-    r.choice("material", s.projectile.material, {"steel_4340", "al_6061_t6"});
-    r.get("mass_g", s.projectile.mass_g, 0.0, 1e4, true);
-    r.get("diameter_cm", s.projectile.diameter_cm, 0.0, 100.0, true);
-    r.get("length_cm", s.projectile.length_cm, 0.0, 100.0);
-    r.choice("strike", s.projectile.strike, {"end", "edge"});
-    r.get("chisel_angle_deg", s.projectile.chisel_angle_deg, 0.0, 85.0, true);
-    r.get("chisel_flat_cm", s.projectile.chisel_flat_cm, 0.0, 100.0);
-    r.get("velocity_m_s", s.projectile.velocity_m_s, 0.0, 5000.0, true);
-    r.get("obliquity_deg", s.projectile.obliquity_deg, 0.0, 80.0);
-    r.get("yaw_deg", s.projectile.yaw_deg, -90.0, 90.0);
-    r.get("roll_deg", s.projectile.roll_deg, -360.0, 360.0);
-    r.get("spin", s.projectile.spin);
-    r.get("spin_turns_per_cm", s.projectile.spin_turns_per_cm, 0.0, 10.0);
-    r.get("surface_spacing_cm", s.projectile.surface_spacing_cm, 0.0, 1.0);
-    r.get("standoff_cm", s.projectile.standoff_cm, 0.0, 10.0);
-    r.finish();
-    // Spin: spin = true alone takes the FSP barrel's 1:16 in twist (seed 2.3); a twist alone
-    // switches spin on; spin = false with a twist is a contradiction.
-    const bool spin_given = pt && pt->contains("spin"), twist_given = pt && pt->contains("spin_turns_per_cm");
-    if (twist_given && s.projectile.spin_turns_per_cm > 0) {
-      if (spin_given && !s.projectile.spin)
-        throw InputError(fmt::format("{}: projectile.spin_turns_per_cm = {} contradicts projectile.spin = false", source,
-                                     s.projectile.spin_turns_per_cm));
-      s.projectile.spin = true;
-    } else if (twist_given && s.projectile.spin) {
-      throw InputError(fmt::format("{}: projectile.spin_turns_per_cm must be > 0 when projectile.spin = true", source));
-    }
-    if (s.projectile.spin && !twist_given) s.projectile.spin_turns_per_cm = 1.0 / (16.0 * units::inch_to_cm);
-    if (!s.projectile.spin) s.projectile.spin_turns_per_cm = 0;
-    if (s.projectile.shape == "chisel_cylinder" && !(s.projectile.chisel_flat_cm < s.projectile.diameter_cm))
-      throw InputError(fmt::format("{}: projectile.chisel_flat_cm ({} cm) must be less than the diameter ({} cm)", source,
-                                   s.projectile.chisel_flat_cm, s.projectile.diameter_cm));
-  }
-  {  // [physics]
-    const toml::table* pt = root["physics"].as_table();
-    TableReader r(pt, source, "physics");
-    r.choice("model", s.physics.model, models);  // (read first, above)
-    r.get("rotational_kappa", s.physics.rotational_kappa, 0.0, 100.0);
-    r.get("contact_damping_ratio", s.physics.contact_damping_ratio, 0.0, 2.0);
-    r.get("overlap_share", s.physics.overlap_share, 0.0, 1.0, true);
-    r.get("damage_steps", s.physics.damage_steps, 1, 100000);
-    r.get("rate_dependent_failure", s.physics.rate_dependent_failure);
-    r.get("failure_strain", s.physics.failure_strain, 0.0, 1.0);
-    r.get("failure_strain_max", s.physics.failure_strain_max, 0.0, 1.0);
-    r.get("strain_rate_gamma_us", s.physics.strain_rate_gamma_us, 0.0, 1e6);
-    r.get("threshold_strain_rate_per_s", s.physics.threshold_strain_rate_per_s, 0.0, 1e12);
-    r.get("melt_failure", s.physics.melt_failure);
-    r.choice("strength_scatter", s.physics.strength_scatter, {"none", "weibull"});
-    r.get("strength_weibull_modulus", s.physics.strength_weibull_modulus, 1.0, 1000.0);
-    r.get("strength_gauge_length_cm", s.physics.strength_gauge_length_cm, 0.0, 1e4);
-    r.get("strength_seed", s.physics.strength_seed, 0, 2147483647);
-    r.get("initial_temperature_k", s.physics.initial_temperature_k, 0.0, 5000.0, true);
-    if (reference_model) s.physics.friction_law = "reference";  // eqs 5.30-5.40 as printed
-    r.choice("friction_law", s.physics.friction_law, {"coulomb", "reference"});
-    // The law's own defaults: the reference law has no coefficient, and its stick mass is
-    // min(m_i, m_j) (eq 5.35).
-    const bool reference_law = s.physics.friction_law == "reference";
-    if (reference_law) {
-      s.physics.friction_coefficient = 0;
-      s.physics.friction_stick_mass = "minimum";
-    }
-    r.get("friction_coefficient", s.physics.friction_coefficient, 0.0, 5.0);
-    if (reference_law && s.physics.friction_coefficient > 0)
-      throw InputError(fmt::format("{}: key 'physics.friction_coefficient' = {} is the Coulomb law's, and "
-                                   "physics.friction_law = \"reference\"{} has none (set it to 0 or remove it)",
-                                   where(source, pt->get("friction_coefficient")->source()),
-                                   s.physics.friction_coefficient,
-                                   pt->contains("friction_law") ? "" : " (from physics.model = \"reference\")"));
-    r.get("friction_stress_mpa", s.physics.friction_stress_mpa, 0.0, 1e5);
-    r.get("thermal_conductivity_w_mk", s.physics.thermal_conductivity_w_mk, 0.0, 1e6);
-    r.get("bingham_yield_stress_mpa", s.physics.bingham_yield_stress_mpa, 0.0, 1e5);
-    r.choice("friction_stick_mass", s.physics.friction_stick_mass, {"effective", "minimum"});
-    r.finish();
-  }
-  {  // [run]
-    TableReader r(root["run"].as_table(), source, "run");
-    r.get("end_time_us", s.run.end_time_us, 0.0, 1e6, true);
-    r.get("threads", s.run.threads, 0, kMaxThreads);
-    r.get("time_step_safety", s.run.time_step_safety, 0.0, 1.0, true);
-    r.get("skin_cm", s.run.skin_cm, 0.0, 1.0, true);
-    r.get("skin_speed_steps", s.run.skin_speed_steps, 0.0, 1000.0);
-    r.get("stop_when_decided", s.run.stop_when_decided);
-    r.get("energy_tolerance", s.run.energy_tolerance, 0.0, 10.0, true);
-    r.finish();
-  }
-  {  // [output]
-    TableReader r(root["output"].as_table(), source, "output");
-    r.get("snapshot_interval_us", s.output.snapshot_interval_us, 0.0, 1e6);
-    r.get("history_interval_us", s.output.history_interval_us, 0.0, 1e6, true);
-    r.get("checkpoint_interval_us", s.output.checkpoint_interval_us, 0.0, 1e6);
-    r.finish();
-  }
+  read_fabric(root, source, s, reference_model);
+  read_target(root, source, s);
+  read_projectile(root, source, s);
+  read_physics(root, source, s, reference_model, models);
+  read_run(root, source, s);
+  read_output(root, source, s);
   s.resolve_derived();
-  // A projectile must fit through the free fabric (its silhouette on the fabric plane, with yaw
-  // and obliquity, about its centre, which is over the centre of the target).
-  try {
-    (void)projectile_surface_points(projectile_spec_of(s));
-  } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("{}: {} (projectile.surface_spacing_cm = {:.4g} cm)", source, e.what(),
-                                 s.projectile.surface_spacing_cm));
-  }
-  const ProjectileFootprint fp = projectile_footprint(projectile_spec_of(s));
-  const std::string& fx = s.target.fixture;
-  const bool circle = fx == "clamped_circle" || fx == "strip_across_circle";
-  if (circle && 2.0 * fp.radius >= s.target.diameter_cm)
-    throw InputError(fmt::format("{}: the projectile (silhouette {:.4g} cm across) is larger than the aperture "
-                                 "(target.diameter_cm = {} cm)", source, 2.0 * fp.radius, s.target.diameter_cm));
-  if (fx != "clamped_circle" && 2.0 * fp.half_y >= s.target.width_cm)
-    throw InputError(fmt::format("{}: the projectile (silhouette {:.4g} cm across the strip) is wider than the strip "
-                                 "(target.width_cm = {} cm)", source, 2.0 * fp.half_y, s.target.width_cm));
-  if (!circle && 2.0 * fp.half_x >= s.target.span_cm)
-    throw InputError(fmt::format("{}: the projectile (silhouette {:.4g} cm along the strip) is larger than the free span "
-                                 "(target.span_cm = {} cm)", source, 2.0 * fp.half_x, s.target.span_cm));
+  check_projectile_fits(source, s);
   return s;
 }
 
