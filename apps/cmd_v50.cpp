@@ -39,6 +39,50 @@ std::string interval_text(double low, double high) {
   return "open";
 }
 
+// The text report: every run, the speeds' perforation fractions (replicas), how the search ended,
+// and the three V50 estimates.
+void print_report(const analysis::BallisticLimitResult& res, const std::vector<analysis::SweepRow>& rows,
+                  int replicas, const std::string& out) {
+  fmt::print("{:>4} {:<10} {:>9} {:>9} {:<18} {:>8}\n", "run", "phase", "Vi m/s", "Vr m/s", "outcome", "wall s");
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    fmt::print("{:>4} {:<10} {:>9.2f} {:>9} {:<18} {:>8.1f}\n", i + 1, res.runs[i].phase, rows[i].vi_m_s,
+               fmt_or_dash(rows[i].vr_m_s), rows[i].outcome, rows[i].wall_seconds);
+  if (replicas > 1) {
+    fmt::print("{:>9} {:>8} {:>12} {:>11}\n", "Vi m/s", "decided", "perforations", "P(perf)");
+    for (const auto& sp : res.speeds)
+      fmt::print("{:>9.2f} {:>8} {:>12} {:>11}\n", sp.vi_m_s, sp.decided, sp.perforations,
+                 fmt_or_dash(sp.probability, "{:.2f}"));
+  }
+  fmt::print("search: {}\n", res.status);
+  if (!rows.empty() && rows.back().outcome == "in_contact_at_end")
+    fmt::print("hint: the last run was still in contact at its end time (see {}/history.csv); a longer "
+               "--set run.end_time_us=... lets it decide\n", rows.back().run_dir);
+  if (res.bracketed)
+    fmt::print("V50 (bisection) = {:.1f} +/- {:.1f} m/s: stopped at {:.1f}, perforated at {:.1f} m/s "
+               "(resolution {:.1f} m/s{})\n",
+               res.v50_m_s, res.half_width_m_s, res.stopped_m_s, res.perforated_m_s, res.resolution_m_s,
+               res.converged ? "" : ", NOT reached");
+  else
+    fmt::print("V50 (bisection): not bracketed\n");
+  if (res.fit)
+    fmt::print("V50 (eq 2.1 fit) = {} m/s, 95 % interval {} (V0 {:.1f}, alpha {:.2f} m/s, beta {:.3f}, rms {:.2f} "
+               "m/s; {})\n",
+               res.fit->interval.determined ? fmt_or_dash(res.fit->v50_m_s) : "-",
+               interval_text(res.fit->interval.low, res.fit->interval.high), res.fit->v0_m_s, res.fit->alpha_m_s,
+               res.fit->beta, res.fit->rms_m_s, res.fit_note);
+  else
+    fmt::print("V50 (eq 2.1 fit): none ({})\n", res.fit_note);
+  if (res.outcome_fit) {
+    const auto& of = *res.outcome_fit;
+    std::string speeds;
+    for (const auto& e : of.speeds)
+      speeds += fmt::format("{}V{:.0f} = {} {}", speeds.empty() ? "" : ", ", 100 * e.probability,
+                            fmt_or_dash(e.v_m_s), interval_text(e.low, e.high));
+    fmt::print("perforation probability (logit, 95 % intervals): {} m/s ({})\n", speeds, of.note);
+  }
+  fmt::print("runs in {}/ (v50.json, v50_runs.csv)\n", out);
+}
+
 int cmd_v50(const Opts& o) {
   const Scenario base = scenario_from_file(o.path, o.sets);  // bad input: exit 2 before any run
   if (o.replicas > 1 && base.physics.strength_scatter == "none")
@@ -133,48 +177,8 @@ int cmd_v50(const Opts& o) {
   j["runs"] = runs;
   write_file_atomic(out + "/v50.json", j.dump(2) + "\n");
 
-  if (o.json) {
-    std::cout << j.dump(2) << "\n";
-  } else {
-    fmt::print("{:>4} {:<10} {:>9} {:>9} {:<18} {:>8}\n", "run", "phase", "Vi m/s", "Vr m/s", "outcome", "wall s");
-    for (std::size_t i = 0; i < rows.size(); ++i)
-      fmt::print("{:>4} {:<10} {:>9.2f} {:>9} {:<18} {:>8.1f}\n", i + 1, res.runs[i].phase, rows[i].vi_m_s,
-                 fmt_or_dash(rows[i].vr_m_s), rows[i].outcome, rows[i].wall_seconds);
-    if (o.replicas > 1) {
-      fmt::print("{:>9} {:>8} {:>12} {:>11}\n", "Vi m/s", "decided", "perforations", "P(perf)");
-      for (const auto& sp : res.speeds)
-        fmt::print("{:>9.2f} {:>8} {:>12} {:>11}\n", sp.vi_m_s, sp.decided, sp.perforations,
-                   fmt_or_dash(sp.probability, "{:.2f}"));
-    }
-    fmt::print("search: {}\n", res.status);
-    if (!rows.empty() && rows.back().outcome == "in_contact_at_end")
-      fmt::print("hint: the last run was still in contact at its end time (see {}/history.csv); a longer "
-                 "--set run.end_time_us=... lets it decide\n", rows.back().run_dir);
-    if (res.bracketed)
-      fmt::print("V50 (bisection) = {:.1f} +/- {:.1f} m/s: stopped at {:.1f}, perforated at {:.1f} m/s "
-                 "(resolution {:.1f} m/s{})\n",
-                 res.v50_m_s, res.half_width_m_s, res.stopped_m_s, res.perforated_m_s, res.resolution_m_s,
-                 res.converged ? "" : ", NOT reached");
-    else
-      fmt::print("V50 (bisection): not bracketed\n");
-    if (res.fit)
-      fmt::print("V50 (eq 2.1 fit) = {} m/s, 95 % interval {} (V0 {:.1f}, alpha {:.2f} m/s, beta {:.3f}, rms {:.2f} "
-                 "m/s; {})\n",
-                 res.fit->interval.determined ? fmt_or_dash(res.fit->v50_m_s) : "-",
-                 interval_text(res.fit->interval.low, res.fit->interval.high), res.fit->v0_m_s, res.fit->alpha_m_s,
-                 res.fit->beta, res.fit->rms_m_s, res.fit_note);
-    else
-      fmt::print("V50 (eq 2.1 fit): none ({})\n", res.fit_note);
-    if (res.outcome_fit) {
-      const auto& of = *res.outcome_fit;
-      std::string speeds;
-      for (const auto& e : of.speeds)
-        speeds += fmt::format("{}V{:.0f} = {} {}", speeds.empty() ? "" : ", ", 100 * e.probability,
-                              fmt_or_dash(e.v_m_s), interval_text(e.low, e.high));
-      fmt::print("perforation probability (logit, 95 % intervals): {} m/s ({})\n", speeds, of.note);
-    }
-    fmt::print("runs in {}/ (v50.json, v50_runs.csv)\n", out);
-  }
+  if (o.json) std::cout << j.dump(2) << "\n";
+  else print_report(res, rows, o.replicas, out);
   return res.converged ? 0 : 1;
 }
 }  // namespace
