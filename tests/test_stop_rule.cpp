@@ -2,6 +2,7 @@
 // small impacts whose outcome is known, normal, oblique, yawed and edge-on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "driver/run.hpp"
@@ -74,6 +75,24 @@ TEST(StopRule, FabricUnderTheFaceIsAheadAndAttached) {
   EXPECT_GT(held_inner, 0);
   EXPECT_LT(held_outer, inner);  // the crossing yarns are not joined
   EXPECT_EQ(a.failed, 0);
+}
+
+// A friction clamp holds its band as a fixed clamp does: the fabric joined to the gripped
+// particles is attached, the same particles as with the band fixed, and so is what is ahead.
+TEST(StopRule, AFrictionClampHoldsTheFabricAsAFixedOneDoes) {
+  Scenario fixed_s = patch(300, 10);
+  Scenario grip_s = fixed_s;
+  grip_s.target.clamp = "friction";
+  grip_s.target.clamp_pressure_mpa = 10;
+  Simulation fixed_sim(fixed_s), grip_sim(grip_s);
+  ASSERT_GT(grip_sim.gripped_particles(), 0u);
+  FabricAheadProbe a, b;
+  const auto& held_fixed = a.attached(fixed_sim);
+  const auto& held_grip = b.attached(grip_sim);
+  ASSERT_EQ(held_fixed.size(), held_grip.size());
+  EXPECT_EQ(held_fixed, held_grip);  // (same generation and sort: the same particle order)
+  EXPECT_GT(std::count(held_grip.begin(), held_grip.end(), 1), 100);
+  EXPECT_EQ(a.probe(fixed_sim).attached, b.probe(grip_sim).attached);
 }
 
 // Carried through and past the patch, nothing is ahead of it.

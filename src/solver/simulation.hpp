@@ -102,6 +102,7 @@ class Simulation {
 
   // The friction clamp's particles (0 with a fixed clamp).
   std::size_t gripped_particles() const { return gripped_.size(); }
+  const std::vector<std::int32_t>& gripped() const { return gripped_; }
 
   // Measure reference lengths/volumes on the current configuration, compute the initial forces
   // and the first stable time step.

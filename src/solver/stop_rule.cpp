@@ -103,6 +103,10 @@ const std::vector<std::uint8_t>& FabricAheadProbe::attached(const Simulation& si
       attached_[i] = 1;
       queue_.push_back(static_cast<std::int32_t>(i));
     }
+  for (const std::int32_t i : sim.gripped()) {  // a friction clamp holds its band as a fixed one does
+    attached_[static_cast<std::size_t>(i)] = 1;
+    queue_.push_back(i);
+  }
   for (std::size_t head = 0; head < queue_.size(); ++head) {
     const std::int32_t i = queue_[head];
     if (static_cast<std::size_t>(i) >= bonds.bonded_end) continue;

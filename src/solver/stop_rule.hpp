@@ -37,7 +37,7 @@ class FabricAheadProbe {
  public:
   FabricAhead probe(const Simulation& sim);
   // Per fabric particle, whether a path of bars that carry load (damage_of < 1, eq 4.31) joins it
-  // to a fixed particle. Damage only grows, so the set depends only on the count of failed
+  // to a fixed particle or to a friction clamp's gripped one. Damage only grows, so the set depends only on the count of failed
   // particles and is rebuilt when that changes.
   const std::vector<std::uint8_t>& attached(const Simulation& sim);
 
