@@ -93,9 +93,12 @@ int cmd_v50(const Opts& o) {
                                  o.extend_until_us, base.run.end_time_us));
   const std::string out = o.out.empty() ? "runs/" + base.name + "_v50" : o.out;
   const std::string exe = analysis::self_executable();
+  // A speed's replicas side by side: as many as the cores hold at the threads each takes.
   const int cores = analysis::available_cores();
-  const int threads = o.threads > 0 ? o.threads : std::max(1, cores / std::min(o.replicas, cores));
-  const int parallel = std::max(1, std::min(o.replicas, cores / threads));
+  const analysis::JobPlan plan =
+      o.threads > 0 ? analysis::plan_jobs(o.replicas, cores, std::max(1, cores / o.threads), o.threads)
+                    : analysis::plan_jobs(o.replicas, cores);
+  const int threads = plan.threads;
 
   analysis::BallisticLimitOptions lo;
   if (o.low > 0) lo.low = o.low;
@@ -133,9 +136,9 @@ int cmd_v50(const Opts& o) {
     if (!o.quiet)
       fmt::print(stderr, "weft v50: speed {} at {:.2f} m/s ({}{})\n", rows.size() / o.replicas + 1, vi,
                  jobs[0].out_dir, o.replicas > 1 ? fmt::format(", {} replicas", o.replicas) : "");
-    analysis::run_jobs(exe, jobs, analysis::JobPlan{parallel, threads});
+    analysis::run_jobs(exe, jobs, plan);
     if (o.extend_until_us > 0)  // one end time further at a time (each run checkpoints at its multiples)
-      analysis::carry_on_undecided(exe, jobs, base.run.end_time_us, o.extend_until_us, analysis::JobPlan{parallel, threads},
+      analysis::carry_on_undecided(exe, jobs, base.run.end_time_us, o.extend_until_us, plan,
                                    [&](std::size_t count, double end) {
                                      if (!o.quiet)
                                        fmt::print(stderr, "weft v50:   {} still in contact: carried on to {:.1f} us\n",

@@ -202,7 +202,8 @@ Simulation::Simulation(const Scenario& s) {
 }
 
 // The friction clamp's springs on its particles, after every other force (their stiffness joins
-// the time step's): the slide of an anchor releases spring energy as heat (ClampGrip).
+// the time step's): an anchor's slide is friction work, capacity x slide, and becomes heat
+// (ClampGrip).
 void Simulation::apply_clamp_grip() {
   auto& p = particles;
   const ClampGrip grip = params.grip;
@@ -214,10 +215,7 @@ void Simulation::apply_clamp_grip() {
     p.stiffness[i] += grip.stiffness;
     p.grip_x[i] = r.ax; p.grip_y[i] = r.ay;
     if (r.heat > 0) {
-      scratch.eos_current[i] = 0;
-      p.internal_energy[i] += r.heat;
-      p.heat[i] += r.heat;
-      p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * materials[p.material[i]].specific_heat);
+      add_heat(i, r.heat);
       heat += r.heat;
     }
   }
@@ -426,6 +424,17 @@ void Simulation::compute_forces(PhaseClock* clock) {
   if (clock) clock->lap(PhaseTimes::bodies);
 }
 
+// Heat q into particle i's internal energy (eqs 4.45, 4.48, 5.44); its temperature follows, and
+// its pressure at the next compression update.
+void Simulation::add_heat(std::size_t i, double q) {
+  auto& p = particles;
+  scratch.eos_current[i] = 0;
+  p.internal_energy[i] += q;
+  p.heat[i] += q;
+  const Material& m = materials[p.material[i]];
+  p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
+}
+
 // Heat of this step: friction's (from v(n+1), so after the second half kick), then every
 // dissipation's heat into the particles' internal energy (eqs 4.45, 4.48, 5.44).
 void Simulation::deposit_heat(PhaseClock* clock) {
@@ -472,13 +481,7 @@ void Simulation::deposit_heat(PhaseClock* clock) {
         damage += scratch.heat_damage[i];
         viscous += scratch.heat_viscous[i];
         friction_sum += friction;
-        if (q != 0) {
-          scratch.eos_current[i] = 0;  // the pressure follows the energy at the next update
-          p.internal_energy[i] += q;
-          p.heat[i] += q;
-          const Material& m = materials[p.material[i]];
-          p.temperature[i] = params.initial_temperature + p.heat[i] / (p.mass[i] * m.specific_heat);
-        }
+        if (q != 0) add_heat(i, q);
       }
       const std::size_t g = g0 / ThreadSplit::kGrain;
       grain_hd[g] = damage;

@@ -163,6 +163,7 @@ class Simulation {
   void sort_particles_spatially();
   void scatter_strength(std::uint64_t seed, int yarn_scale);
   void apply_clamp_grip();
+  void add_heat(std::size_t i, double q);
   void update_damage();
   // The second half kick, v(n+1) and L(n+1) (with rigid bodies and their particles, and the
   // matching angular velocities in scratch.w* for the friction heat); returns the largest

@@ -1,6 +1,7 @@
 // The ballistic-limit search of `weft v50` (src/analysis/ballistic_limit.hpp) on fast synthetic
 // models with a known limit: eq 2.1 with known parameters, and a step.
 #include "analysis/ballistic_limit.hpp"
+#include "materials/strength_scatter.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -188,10 +189,7 @@ TEST(BallisticLimit, RejectsInconsistentOptions) {
 TEST(BallisticLimit, ReplicasGiveAProbabilityCurveWithClosedIntervals) {
   constexpr double mu = 300, s = 8;
   const auto draw = [](double v, int k) {
-    std::uint64_t z = static_cast<std::uint64_t>(v * 1000) * 0x9e3779b97f4a7c15ull + static_cast<std::uint64_t>(k + 1) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return (static_cast<double>((z ^ (z >> 31)) >> 11) + 0.5) * 0x1.0p-53;
+    return weft::uniform_variate(static_cast<std::uint64_t>(v * 1000), static_cast<std::uint64_t>(k));
   };
   wa::BallisticLimitOptions o;
   o.low = 250;
